@@ -13,6 +13,8 @@
 #include <string_view>
 #include <vector>
 
+#include "sphdem/sph/simd.hpp"
+
 namespace sphdem::sph {
 
 // Monaghan & Lattanzio (1985) M4 cubic B-spline, support 2h.
@@ -53,6 +55,15 @@ struct CubicSpline {
     const bool inner = q < 1.0;
     w = sw_ * (inner ? 1.0 - 1.5 * q * q + 0.75 * q * q * q : 0.25 * t * t * t);
     f = sf_ * (inner ? -3.0 + 2.25 * q : -0.75 * t * t / qs);
+  }
+  // Four pairs at once from r^2 (no sqrt, no division: q from an inverse square root).
+  void WF4(simd::V4 r2, simd::V4& w, simd::V4& f) const {
+    using simd::V4;
+    const V4 q2 = r2 * V4::all(ih_ * ih_), iq = rsqrt(max(q2, V4::all(1e-24))), q = q2 * iq;
+    const V4 t = max(V4::zero(), V4::all(2.0) - q);
+    const simd::M4 inner = q < V4::all(1.0);
+    w = V4::all(sw_) * select(inner, V4::all(1.0) - V4::all(1.5) * q2 + V4::all(0.75) * q2 * q, V4::all(0.25) * t * t * t);
+    f = V4::all(sf_) * select(inner, V4::all(-3.0) + V4::all(2.25) * q, V4::all(-0.75) * t * t * iq);
   }
 
  private:
@@ -113,6 +124,17 @@ struct QuinticSpline {
     const double fr = sf_ * (-5.0 * g) / qs;
     f = q < 1e-6 ? sf_ * (-120.0) : fr;
   }
+  void WF4(simd::V4 r2, simd::V4& w, simd::V4& f) const {
+    using simd::V4;
+    const V4 q2 = r2 * V4::all(ih_ * ih_), iq = rsqrt(max(q2, V4::all(1e-24))), q = q2 * iq;
+    const V4 z = V4::zero();
+    const V4 t3 = max(z, V4::all(3.0) - q), t2 = max(z, V4::all(2.0) - q), t1 = max(z, V4::all(1.0) - q);
+    const V4 a3 = (t3 * t3) * (t3 * t3), a2 = (t2 * t2) * (t2 * t2), a1 = (t1 * t1) * (t1 * t1);
+    const V4 ww = a3 * t3 - V4::all(6.0) * a2 * t2 + V4::all(15.0) * a1 * t1;
+    const V4 g = a3 - V4::all(6.0) * a2 + V4::all(15.0) * a1;
+    w = V4::all(sw_) * ww;
+    f = select(q < V4::all(1e-6), V4::all(sf_ * -120.0), V4::all(-5.0 * sf_) * g * iq);
+  }
 
  private:
   double h_, ih_, sw_, sd_, sf_;
@@ -153,6 +175,13 @@ struct WendlandC2 {
     const double q = r * ih_, t = std::max(0.0, 1.0 - 0.5 * q), t3 = t * t * t;
     w = sw_ * t3 * t * (2.0 * q + 1.0);
     f = sf_ * (-5.0) * t3;
+  }
+  void WF4(simd::V4 r2, simd::V4& w, simd::V4& f) const {
+    using simd::V4;
+    const V4 q2 = r2 * V4::all(ih_ * ih_), q = q2 * rsqrt(max(q2, V4::all(1e-24)));
+    const V4 t = max(V4::zero(), V4::all(1.0) - V4::all(0.5) * q), t3 = t * t * t;
+    w = V4::all(sw_) * t3 * t * (V4::all(2.0) * q + V4::all(1.0));
+    f = V4::all(-5.0 * sf_) * t3;
   }
 
  private:

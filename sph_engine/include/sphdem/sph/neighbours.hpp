@@ -4,7 +4,9 @@
 // reorders its particles by cell (see ParticleSet::permute with `order()`) so that the
 // neighbours of a particle sit close together in memory. The neighbour list is a CSR array of
 // all j with |x_i - x_j| < cutoff, self included, in a deterministic order (independent of the
-// number of threads).
+// number of threads). Rows can be padded to a multiple of a vector width with entries j = i,
+// so that the solver's 4-wide pair loops have no scalar remainder (the solver then keeps self
+// out of the list and treats j = i as a null entry).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -112,8 +114,9 @@ class CellList {
     build_list(x, [](std::size_t, std::size_t) { return true; });
   }
   // As above, keeping only the pairs for which keep(i, j) is true.
+  // With pad > 1 every row is filled up with j = i to a multiple of pad entries.
   template <class Keep>
-  void build_list(const std::array<const double*, D>& x, Keep&& keep) {
+  void build_list(const std::array<const double*, D>& x, Keep&& keep, std::size_t pad = 1) {
     const std::size_t n = n_;
     start_.assign(n + 1, 0);
     const double rc2 = rc_ * rc_;
@@ -145,7 +148,7 @@ class CellList {
         const int nc = cells_around(ci, cells);
         std::size_t cand = 0;
         for (int q = 0; q < nc; ++q) cand += cell_start_[cells[q] + 1] - cell_start_[cells[q]];
-        if (out.size() < cnt + cand) out.resize(std::max(2 * out.size(), cnt + cand + 1024));
+        if (out.size() < cnt + cand + pad) out.resize(std::max(2 * out.size(), cnt + cand + pad + 1024));
         std::uint32_t* o = out.data();
         double xi[D];
         for (int d = 0; d < D; ++d) xi[d] = x[d][i];
@@ -163,6 +166,7 @@ class CellList {
             cnt += static_cast<std::size_t>((r2 < rc2) & static_cast<bool>(keep(i, j)));
           }
         }
+        while ((cnt - before) % pad != 0) o[cnt++] = static_cast<std::uint32_t>(i);
         start_[i + 1] = cnt - before;
       }
       used[static_cast<std::size_t>(tid)] = cnt;

@@ -442,9 +442,12 @@ class Solver final : public Simulation {
       for (std::size_t i = 0; i < ps_.size(); ++i) kind_[i] = static_cast<unsigned char>(kindf_[i]);
       cells_.bin(x, ps_.size());
     }
-    // Walls only ever sum over fluid neighbours.
+    // Walls only ever sum over fluid neighbours. Self is left out (the density sums add it
+    // analytically) and rows are padded with j = i to a multiple of the vector width: every
+    // pair loop then runs in whole vectors, and j = i is an exact null entry (W = F = 0).
     const unsigned char* kind = kind_.data();
-    cells_.build_list(x, [kind](std::size_t i, std::size_t j) { return kind[i] == 0 || kind[j] == 0; });
+    cells_.build_list(
+        x, [kind](std::size_t i, std::size_t j) { return i != j && (kind[i] == 0 || kind[j] == 0); }, kRowPad);
     for (int d = 0; d < D; ++d) x_built_[d].assign(x_[d], x_[d] + ps_.size());
     ++stats_.list_builds;
   }
@@ -469,46 +472,54 @@ class Solver final : public Simulation {
   void pair_kernels() {
     const std::size_t np = cells_.pair_count();
     if (pw_.size() < np) { pw_.resize(np); pf_.resize(np); }
-    if (p_.edac && pl_.size() < np) pl_.resize(np);
-    if (periodic_) p_.edac ? pair_kernels_impl<true, true>() : pair_kernels_impl<true, false>();
-    else p_.edac ? pair_kernels_impl<false, true>() : pair_kernels_impl<false, false>();
+    if (periodic_) pair_kernels_impl<true>();
+    else pair_kernels_impl<false>();
   }
-  // Branch-free (selects) so that the inner loop vectorises: after the first steps the
-  // neighbour order is irregular and the branches of the piecewise kernels mispredict.
-  template <bool Periodic, bool Edac>
+  template <bool Periodic>
   void pair_kernels_impl() {
+    using simd::V4;
     const std::size_t n = ps_.size();
-    const double rc2 = rc_ * rc_;
-    const Kern kern(p_.h);
     const std::uint32_t* __restrict list = cells_.list();
     const std::size_t* __restrict start = cells_.starts();
     double* __restrict pw = pw_.data();
     double* __restrict pf = pf_.data();
-    double* __restrict pl = Edac ? pl_.data() : nullptr;
-    const double eta2 = 0.01 * p_.h * p_.h;
     std::array<const double* __restrict, D> x;
     for (int d = 0; d < D; ++d) x[d] = x_[d];
-    const auto& cl = cells_;
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      double xi[D];
-      for (int d = 0; d < D; ++d) xi[d] = x[d][i];
-      const std::size_t kb = start[i], ke = start[i + 1];
-#pragma omp simd
-      for (std::size_t k = kb; k < ke; ++k) {
-        const std::size_t j = list[k];
-        double dx[D];
-        for (int d = 0; d < D; ++d) dx[d] = xi[d] - x[d][j];
-        if constexpr (Periodic) cl.wrap_dx(dx);
-        double r2 = 0;
-        for (int d = 0; d < D; ++d) r2 += dx[d] * dx[d];
-        double w, f;
-        kern.WF(std::sqrt(r2), w, f);
-        const bool in = r2 < rc2;
-        pw[k] = in ? w : 0.0;
-        pf[k] = in ? f : 0.0;
-        if constexpr (Edac) pl[k] = (in ? f : 0.0) * r2 / (r2 + eta2);  // Morris Laplacian factor
+    const double h = p_.h, rc = rc_;
+#pragma omp parallel
+    {
+      // Thread-local copies: the compiler then keeps the kernel constants in registers
+      // (through a shared object it must reload them after every store).
+      const Kern kern(h);
+      const V4 rc2 = V4::all(rc * rc), zero = V4::zero();
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        V4 xi[D];
+        for (int d = 0; d < D; ++d) xi[d] = V4::all(x[d][i]);
+        for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
+          const std::uint32_t* j = list + k;
+          V4 dx[D];
+          for (int d = 0; d < D; ++d) dx[d] = xi[d] - V4::gather(x[d], j);
+          if constexpr (Periodic) wrap4(dx);
+          V4 r2 = dx[0] * dx[0];
+          for (int d = 1; d < D; ++d) r2 = fma(dx[d], dx[d], r2);
+          V4 w, f;
+          kern.WF4(r2, w, f);
+          // Padding entries (j = i) and entries beyond the support are exact zeros.
+          const simd::M4 in = (r2 < rc2) & simd::index_ne(j, static_cast<std::uint32_t>(i));
+          select(in, w, zero).store(pw + k);
+          select(in, f, zero).store(pf + k);
+        }
       }
+    }
+  }
+
+  // Minimum image of four displacements along the periodic axes.
+  void wrap4(simd::V4* dx) const {
+    for (int d = 0; d < D; ++d) {
+      if (!p_.periodic[d]) continue;
+      const double L = p_.hi[d] - p_.lo[d];
+      dx[d] = dx[d] - simd::V4::all(L) * round_nearest(dx[d] * simd::V4::all(1.0 / L));
     }
   }
 
@@ -524,11 +535,12 @@ class Solver final : public Simulation {
     const Kern kern(h);
     const bool norm = p_.density == DensityMode::NormalisedSummation;
 
+    const double w0 = kern.W(0.0);  // the self term (not in the list)
     rho_new_.resize(n);
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       if (kind_[i] != 0) continue;
-      double s = 0, sv = 0;
+      double s = norm ? m_[i] * w0 : w0, sv = norm ? m_[i] / rho_[i] * w0 : 0.0;
       for (std::size_t k = cells_.begin(i); k < cells_.end(i); ++k) {
         const std::size_t j = cells_.at(k);
         const double w = pw_[k];
@@ -585,7 +597,9 @@ class Solver final : public Simulation {
 
   // EDAC (Ramachandran & Puri 2019, eq. 11): dp/dt = -rho c0^2 div(v) + nu_e lap(p), with the
   // divergence of the advection velocity (walls with their own velocity) and the Morris form of
-  // the Laplacian; nu_e = alpha h c0 / 8.
+  // the Laplacian, 2 sum_j V_j (p_i - p_j) F_ij; nu_e = alpha h c0 / 8. F = (1/r) dW/dr is
+  // finite at r = 0 for our kernels, so Morris's eta^2 = 0.01 h^2 regularisation is not needed
+  // here (it changed the nearest-neighbour weight by 1 % and cost a division per pair).
   void compute_pressure_rate() {
     if (periodic_) pressure_rate_impl<true>();
     else pressure_rate_impl<false>();
@@ -596,44 +610,46 @@ class Solver final : public Simulation {
     const double h = p_.h, c2 = p_.c0 * p_.c0;
     const double nue = p_.edac_alpha * h * p_.c0 / 8.0, ramp = wall_factor();
     // Per-particle volumes and divergence velocities (fluid: advection velocity; walls: their
-    // own velocity), so the pair loop is branch-free. The self entry and entries beyond the
-    // support add exact zeros (x_ii = 0, F = 0 and the Laplacian factor 0).
-    vol_.resize(n);
-    for (int d = 0; d < D; ++d) udiv_[d].resize(n);
+    // own velocity), so the pair loop is branch-free. The padding entries (j = i) and entries
+    // beyond the support add exact zeros (F = 0).
+    // Neighbour records: position, divergence velocity, volume, pressure.
+    auto& pk = edac_pack_;
+    pk.resize(n);
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      vol_[i] = m_[i] / rho_[i];
-      for (int d = 0; d < D; ++d) udiv_[d][i] = kind_[i] == 0 ? (vt_[d] ? vt_[d][i] : v_[d][i]) : ramp * vw_[d][i];
+      for (int d = 0; d < D; ++d) {
+        pk.set(i, d, x_[d][i]);
+        pk.set(i, D + d, kind_[i] == 0 ? (vt_[d] ? vt_[d][i] : v_[d][i]) : ramp * vw_[d][i]);
+      }
+      pk.set(i, 2 * D, m_[i] / rho_[i]);
+      pk.set(i, 2 * D + 1, p_field_[i]);
     }
     const std::uint32_t* __restrict list = cells_.list();
     const std::size_t* __restrict start = cells_.starts();
     const double* __restrict pf = pf_.data();
-    const double* __restrict pl = pl_.data();
-    const double* __restrict vol = vol_.data();
-    const double* __restrict pp = p_field_;
-    std::array<const double* __restrict, D> x, u;
-    for (int d = 0; d < D; ++d) { x[d] = x_[d]; u[d] = udiv_[d].data(); }
-    const auto& cl = cells_;
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       if (kind_[i] != 0) continue;
-      double div = 0, lap = 0;
-      double xi[D], ui[D];
-      for (int d = 0; d < D; ++d) { xi[d] = x[d][i]; ui[d] = u[d][i]; }
-      const double pi = pp[i];
-#pragma omp simd reduction(+ : div, lap)
-      for (std::size_t k = start[i]; k < start[i + 1]; ++k) {
-        const std::size_t j = list[k];
-        double dx[D];
-        for (int d = 0; d < D; ++d) dx[d] = xi[d] - x[d][j];
-        if constexpr (Periodic) cl.wrap_dx(dx);
-        double vdotx = 0;
-        for (int d = 0; d < D; ++d) vdotx += (ui[d] - u[d][j]) * dx[d];
-        const double Vj = vol[j];
-        div += Vj * vdotx * pf[k];
-        lap += Vj * 2.0 * (pi - pp[j]) * pl[k];
+      using simd::V4;
+      V4 div = V4::zero(), lap = V4::zero(), xi[D], ui[D];
+      for (int d = 0; d < D; ++d) {
+        xi[d] = V4::all(x_[d][i]);
+        ui[d] = V4::all(vt_[d] ? vt_[d][i] : v_[d][i]);
       }
-      dp_[i] = rho_[i] * c2 * div + nue * lap;
+      const V4 pi = V4::all(p_field_[i]);
+      for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
+        V4 q[2 * D + 2];
+        pk.load(list + k, q);
+        V4 dx[D];
+        for (int d = 0; d < D; ++d) dx[d] = xi[d] - q[d];
+        if constexpr (Periodic) wrap4(dx);
+        V4 vdotx = (ui[0] - q[D]) * dx[0];
+        for (int d = 1; d < D; ++d) vdotx = fma(ui[d] - q[D + d], dx[d], vdotx);
+        const V4 Vj = q[2 * D], F = V4::load(pf + k);
+        div = fma(Vj * vdotx, F, div);
+        lap = fma(Vj * (pi - q[2 * D + 1]), F, lap);
+      }
+      dp_[i] = rho_[i] * c2 * div.sum() + nue * 2.0 * lap.sum();
     }
   }
 
@@ -715,20 +731,26 @@ class Solver final : public Simulation {
 
   void forces_tvf() {
     const std::size_t n = ps_.size();
-    // Per-particle factors, so the pair loop has a single division: volumes V = m / rho and
-    // B = rho (v_transport - v) (zero on walls), with A = v B^T the TVF stress of Adami (2013).
-    vol_.resize(n);
-    for (int d = 0; d < D; ++d) B_[d].resize(n);
+    // Neighbour records: position, velocity, B = rho (v_transport - v) (zero on walls; A = v B^T
+    // is the TVF stress of Adami 2013), density, volume V = m / rho, pressure.
+    auto& pk = tvf_pack_;
+    pk.resize(n);
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      vol_[i] = m_[i] / rho_[i];
-      for (int d = 0; d < D; ++d) B_[d][i] = kind_[i] == 0 ? rho_[i] * (vt_[d][i] - v_[d][i]) : 0.0;
+      for (int d = 0; d < D; ++d) {
+        pk.set(i, d, x_[d][i]);
+        pk.set(i, D + d, v_[d][i]);
+        pk.set(i, 2 * D + d, kind_[i] == 0 ? rho_[i] * (vt_[d][i] - v_[d][i]) : 0.0);
+      }
+      pk.set(i, 3 * D, rho_[i]);
+      pk.set(i, 3 * D + 1, m_[i] / rho_[i]);
+      pk.set(i, 3 * D + 2, p_field_[i]);
     }
     if (periodic_) forces_tvf_loop<true>();
     else forces_tvf_loop<false>();
   }
-  // Branch-free pair loop: the self entry and entries beyond the support add exact zeros
-  // (x_ii = 0, v_ii = 0, B_i . x_ii = 0; F = 0).
+  // Branch-free pair loop: the padding entries (j = i) and entries beyond the support add exact
+  // zeros (F = 0).
   template <bool Periodic>
   void forces_tvf_loop() {
     const std::size_t n = ps_.size();
@@ -736,51 +758,48 @@ class Solver final : public Simulation {
     const std::uint32_t* __restrict list = cells_.list();
     const std::size_t* __restrict start = cells_.starts();
     const double* __restrict pf = pf_.data();
-    const double* __restrict vol = vol_.data();
-    const double* __restrict rho = rho_;
-    const double* __restrict pp = p_field_;
-    std::array<const double* __restrict, D> x, v, B;
-    for (int d = 0; d < D; ++d) { x[d] = x_[d]; v[d] = v_[d]; B[d] = B_[d].data(); }
-    const auto& cl = cells_;
+    const auto& pk = tvf_pack_;
     double vmax = 0, amax = 0;
 #pragma omp parallel for schedule(static) reduction(max : vmax, amax)
     for (std::size_t i = 0; i < n; ++i) {
       if (kind_[i] != 0) continue;
-      const double mi = m_[i], rhoi = rho[i], pi = pp[i], Vi2 = vol[i] * vol[i];
-      // Scalar accumulators (an array reduction does not vectorise).
-      double a0 = 0, a1 = 0, a2s = 0, t0 = 0, t1 = 0, t2 = 0;
-      double xi[D], vi[D], Bi[D];
-      for (int d = 0; d < D; ++d) { xi[d] = x[d][i]; vi[d] = v[d][i]; Bi[d] = B[d][i]; }
-#pragma omp simd reduction(+ : a0, a1, a2s, t0, t1, t2)
-      for (std::size_t k = start[i]; k < start[i + 1]; ++k) {
-        const double F = pf[k];
-        const std::size_t j = list[k];
-        double dx[D];
-        for (int d = 0; d < D; ++d) dx[d] = xi[d] - x[d][j];
-        if constexpr (Periodic) cl.wrap_dx(dx);
-        const double rhoj = rho[j], Vj = vol[j], vvF = (Vi2 + Vj * Vj) * F;
-        const double inv = 1.0 / (rhoi + rhoj);
-        const double pij = (rhoj * pi + rhoi * pp[j]) * inv;
-        const double eta = 2.0 * nu * rhoi * rhoj * inv;
-        double bi = 0, bj = 0;
-        for (int d = 0; d < D; ++d) { bi += Bi[d] * dx[d]; bj += B[d][j] * dx[d]; }
-        double c[D];
-        for (int a = 0; a < D; ++a) {
-          const double vja = v[a][j];
-          c[a] = vvF * (-pij * dx[a] + eta * (vi[a] - vja) + 0.5 * (vi[a] * bi + vja * bj));
-        }
-        a0 += c[0];
-        t0 += vvF * dx[0];
-        if constexpr (D > 1) { a1 += c[1]; t1 += vvF * dx[1]; }
-        if constexpr (D > 2) { a2s += c[2]; t2 += vvF * dx[2]; }
+      using simd::V4;
+      const double mi = m_[i], rho_i = rho_[i], Vi = mi / rho_i;
+      const V4 rhoi = V4::all(rho_i), pi = V4::all(p_field_[i]), Vi2 = V4::all(Vi * Vi);
+      const V4 two_nu_rhoi = V4::all(2.0 * nu * rho_i), half = V4::all(0.5);
+      V4 xi[D], vi[D], Bi[D], acc[D], tacc[D];
+      for (int d = 0; d < D; ++d) {
+        xi[d] = V4::all(x_[d][i]); vi[d] = V4::all(v_[d][i]); Bi[d] = V4::all(rho_i * (vt_[d][i] - v_[d][i]));
+        acc[d] = V4::zero(); tacc[d] = V4::zero();
       }
-      const double ai[3] = {a0, a1, a2s}, atv[3] = {t0, t1, t2};
+      for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
+        V4 q[3 * D + 3];
+        pk.load(list + k, q);
+        V4 dx[D];
+        for (int d = 0; d < D; ++d) dx[d] = xi[d] - q[d];
+        if constexpr (Periodic) wrap4(dx);
+        const V4 rhoj = q[3 * D], Vj = q[3 * D + 1];
+        const V4 vvF = fma(Vj, Vj, Vi2) * V4::load(pf + k);
+        const V4 inv = recip(rhoi + rhoj);
+        const V4 pij = fma(rhoj, pi, rhoi * q[3 * D + 2]) * inv;  // Adami (2013) eq. 14
+        const V4 eta = two_nu_rhoi * rhoj * inv;
+        V4 bi = Bi[0] * dx[0], bj = q[2 * D] * dx[0];
+        for (int d = 1; d < D; ++d) { bi = fma(Bi[d], dx[d], bi); bj = fma(q[2 * D + d], dx[d], bj); }
+        for (int a = 0; a < D; ++a) {
+          const V4 vja = q[D + a];
+          const V4 c = eta * (vi[a] - vja) - pij * dx[a] + half * fma(vi[a], bi, vja * bj);
+          acc[a] = fma(vvF, c, acc[a]);
+          tacc[a] = fma(vvF, dx[a], tacc[a]);
+        }
+      }
+      double ai[3] = {}, atv[3] = {};
+      for (int d = 0; d < D; ++d) { ai[d] = acc[d].sum(); atv[d] = tacc[d].sum(); }
       double a2 = 0, v2 = 0;
       for (int d = 0; d < D; ++d) {
         a_[d][i] = ai[d] / mi + p_.gravity[d] + fext_[d][i] / mi;
         at_[d][i] = -pb * atv[d] / mi;
         a2 += a_[d][i] * a_[d][i];
-        v2 += vi[d] * vi[d];
+        v2 += v_[d][i] * v_[d][i];
       }
       amax = std::max(amax, a2);
       vmax = std::max(vmax, v2);
@@ -864,6 +883,7 @@ class Solver final : public Simulation {
     }
   }
 
+  static constexpr std::size_t kRowPad = 4;  // AVX2 doubles per vector
   Params p_;
   ParticleSet ps_;
   CellList<D> cells_;
@@ -877,8 +897,9 @@ class Solver final : public Simulation {
   double *rho_ = nullptr, *p_field_ = nullptr, *m_ = nullptr, *m0_ = nullptr, *frac_ = nullptr,
          *drho_ = nullptr, *dp_ = nullptr, *kindf_ = nullptr;
   std::vector<unsigned char> kind_;
-  std::vector<double> rho_new_, pw_, pf_, pl_, vol_;
-  std::array<std::vector<double>, D> B_, udiv_;
+  std::vector<double> rho_new_, pw_, pf_, vol_;
+  simd::Packed<3 * D + 3> tvf_pack_;  // neighbour records of the TVF momentum loop
+  simd::Packed<2 * D + 2> edac_pack_;  // and of the EDAC pressure-rate loop
   std::array<std::vector<double>, D> x_built_;
   std::array<double, D> wall_lo_{}, wall_hi_{};
   bool moving_walls_ = false;
