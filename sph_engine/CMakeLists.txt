@@ -16,21 +16,44 @@ target_include_directories(sphdem_sph PRIVATE ${HDF5_C_INCLUDE_DIRS})
 # enables FP exceptions.
 target_compile_options(sphdem_sph PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno -fno-trapping-math>)
 
-# AVX2 (x86-64-v3) makes the pair loops 4-wide: 1.35x on the cavity (docs/performance.md), where
-# -march=native (AVX-512 here) is slower. On by default when the build machine has AVX2; the
-# binaries then need such a CPU. PUBLIC: the coupler instantiates the same solver templates.
+# Vector width of the pair loops (sph_engine/include/sphdem/sph/simd.hpp): AVX-512
+# (x86-64-v4, 8 doubles) when the build machine has it, else AVX2 + FMA (x86-64-v3, 4 doubles),
+# else portable code. Measured on the cavity (docs/performance.md): AVX-512 1.35x faster than
+# AVX2. The binaries then need such a CPU. PUBLIC: the coupler instantiates the same solver.
 include(CheckCXXSourceRuns)
-if(NOT DEFINED SPHDEM_AVX2_DEFAULT)
+if(NOT DEFINED SPHDEM_ISA_DEFAULT)
+  set(CMAKE_REQUIRED_FLAGS "-march=x86-64-v4")
+  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx512f\") && __builtin_cpu_supports(\"avx512vl\") && __builtin_cpu_supports(\"avx512dq\") && __builtin_cpu_supports(\"avx512bw\") ? 0 : 1; }"
+                        SPHDEM_HOST_HAS_AVX512)
   set(CMAKE_REQUIRED_FLAGS "-march=x86-64-v3")
   check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") ? 0 : 1; }"
                         SPHDEM_HOST_HAS_AVX2)
   unset(CMAKE_REQUIRED_FLAGS)
-  set(SPHDEM_AVX2_DEFAULT ${SPHDEM_HOST_HAS_AVX2})
+  if(SPHDEM_HOST_HAS_AVX512)
+    set(SPHDEM_ISA_DEFAULT avx512)
+  elseif(SPHDEM_HOST_HAS_AVX2)
+    set(SPHDEM_ISA_DEFAULT avx2)
+  else()
+    set(SPHDEM_ISA_DEFAULT generic)
+  endif()
 endif()
-option(SPHDEM_AVX2 "Build the SPH engine for x86-64-v3 (AVX2, FMA)" ${SPHDEM_AVX2_DEFAULT})
-if(SPHDEM_AVX2 AND NOT SPHDEM_NATIVE)
-  target_compile_options(sphdem_sph PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-march=x86-64-v3>)
+set(SPHDEM_ISA ${SPHDEM_ISA_DEFAULT} CACHE STRING "Instruction set of the SPH pair loops: avx512, avx2 or generic")
+set_property(CACHE SPHDEM_ISA PROPERTY STRINGS avx512 avx2 generic)
+if(NOT SPHDEM_ISA MATCHES "^(avx512|avx2|generic)$")
+  message(FATAL_ERROR "SPHDEM_ISA must be avx512, avx2 or generic (got '${SPHDEM_ISA}')")
 endif()
+if(NOT SPHDEM_NATIVE)
+  if(SPHDEM_ISA STREQUAL "avx512")
+    target_compile_options(sphdem_sph PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-march=x86-64-v4>)
+  elseif(SPHDEM_ISA STREQUAL "avx2")
+    target_compile_options(sphdem_sph PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-march=x86-64-v3>)
+  endif()
+endif()
+# GCC 12's AVX-512 headers trip -Wmaybe-uninitialized on their own _mm512_undefined_pd().
+if(SPHDEM_ISA STREQUAL "avx512" OR SPHDEM_NATIVE)
+  target_compile_options(sphdem_sph PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>)
+endif()
+message(STATUS "sphdem: SPH pair loops built for ${SPHDEM_ISA}")
 
 add_executable(sph app/sph_main.cpp)
 target_link_libraries(sph PRIVATE sphdem_sph CLI11::CLI11)

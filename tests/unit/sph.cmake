@@ -16,3 +16,17 @@ add_test(NAME sph_xdmf_matches_hdf5
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/check_xdmf.py $<TARGET_FILE:sph>
           ${PROJECT_SOURCE_DIR}/cases/poiseuille/poiseuille.toml)
 set_tests_properties(sph_xdmf_matches_hdf5 PROPERTIES LABELS unit TIMEOUT 120)
+# The pair loops' vector type and the kernels' lane forms, with the engine's instruction set
+# and again as portable code (the fallback of machines without AVX2) and as AVX2 code.
+sphdem_add_gtest(test_sph_simd LABEL unit
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_simd.cpp LIBS sphdem_sph)
+sphdem_add_gtest(test_sph_simd_portable LABEL unit
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_simd.cpp)
+target_include_directories(test_sph_simd_portable PRIVATE ${PROJECT_SOURCE_DIR}/sph_engine/include)
+target_compile_options(test_sph_simd_portable PRIVATE -march=x86-64)
+if(SPHDEM_HOST_HAS_AVX2 AND NOT SPHDEM_ISA STREQUAL "avx2")
+  sphdem_add_gtest(test_sph_simd_avx2 LABEL unit
+    SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_simd.cpp)
+  target_include_directories(test_sph_simd_avx2 PRIVATE ${PROJECT_SOURCE_DIR}/sph_engine/include)
+  target_compile_options(test_sph_simd_avx2 PRIVATE -march=x86-64-v3)
+endif()

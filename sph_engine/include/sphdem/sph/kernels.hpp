@@ -17,7 +17,7 @@
 
 namespace sphdem::sph {
 
-// Monaghan & Lattanzio (1985) M4 cubic B-spline, support 2h.
+// Monaghan & Lattanzio (1985) Mask cubic B-spline, support 2h.
 template <int D>
 struct CubicSpline {
   static constexpr const char* name = "cubic_spline";
@@ -57,13 +57,13 @@ struct CubicSpline {
     f = sf_ * (inner ? -3.0 + 2.25 * q : -0.75 * t * t / qs);
   }
   // Four pairs at once from r^2 (no sqrt, no division: q from an inverse square root).
-  void WF4(simd::V4 r2, simd::V4& w, simd::V4& f) const {
-    using simd::V4;
-    const V4 q2 = r2 * V4::all(ih_ * ih_), iq = rsqrt(max(q2, V4::all(1e-24))), q = q2 * iq;
-    const V4 t = max(V4::zero(), V4::all(2.0) - q);
-    const simd::M4 inner = q < V4::all(1.0);
-    w = V4::all(sw_) * select(inner, V4::all(1.0) - V4::all(1.5) * q2 + V4::all(0.75) * q2 * q, V4::all(0.25) * t * t * t);
-    f = V4::all(sf_) * select(inner, V4::all(-3.0) + V4::all(2.25) * q, V4::all(-0.75) * t * t * iq);
+  void WF4(simd::Vec r2, simd::Vec& w, simd::Vec& f) const {
+    using simd::Vec;
+    const Vec q2 = r2 * Vec::all(ih_ * ih_), iq = rsqrt(max(q2, Vec::all(1e-24))), q = q2 * iq;
+    const Vec t = max(Vec::zero(), Vec::all(2.0) - q);
+    const simd::Mask inner = q < Vec::all(1.0);
+    w = Vec::all(sw_) * select(inner, Vec::all(1.0) - Vec::all(1.5) * q2 + Vec::all(0.75) * q2 * q, Vec::all(0.25) * t * t * t);
+    f = Vec::all(sf_) * select(inner, Vec::all(-3.0) + Vec::all(2.25) * q, Vec::all(-0.75) * t * t * iq);
   }
 
  private:
@@ -124,16 +124,16 @@ struct QuinticSpline {
     const double fr = sf_ * (-5.0 * g) / qs;
     f = q < 1e-6 ? sf_ * (-120.0) : fr;
   }
-  void WF4(simd::V4 r2, simd::V4& w, simd::V4& f) const {
-    using simd::V4;
-    const V4 q2 = r2 * V4::all(ih_ * ih_), iq = rsqrt(max(q2, V4::all(1e-24))), q = q2 * iq;
-    const V4 z = V4::zero();
-    const V4 t3 = max(z, V4::all(3.0) - q), t2 = max(z, V4::all(2.0) - q), t1 = max(z, V4::all(1.0) - q);
-    const V4 a3 = (t3 * t3) * (t3 * t3), a2 = (t2 * t2) * (t2 * t2), a1 = (t1 * t1) * (t1 * t1);
-    const V4 ww = a3 * t3 - V4::all(6.0) * a2 * t2 + V4::all(15.0) * a1 * t1;
-    const V4 g = a3 - V4::all(6.0) * a2 + V4::all(15.0) * a1;
-    w = V4::all(sw_) * ww;
-    f = select(q < V4::all(1e-6), V4::all(sf_ * -120.0), V4::all(-5.0 * sf_) * g * iq);
+  void WF4(simd::Vec r2, simd::Vec& w, simd::Vec& f) const {
+    using simd::Vec;
+    const Vec q2 = r2 * Vec::all(ih_ * ih_), iq = rsqrt(max(q2, Vec::all(1e-24))), q = q2 * iq;
+    const Vec z = Vec::zero();
+    const Vec t3 = max(z, Vec::all(3.0) - q), t2 = max(z, Vec::all(2.0) - q), t1 = max(z, Vec::all(1.0) - q);
+    const Vec a3 = (t3 * t3) * (t3 * t3), a2 = (t2 * t2) * (t2 * t2), a1 = (t1 * t1) * (t1 * t1);
+    const Vec ww = a3 * t3 - Vec::all(6.0) * a2 * t2 + Vec::all(15.0) * a1 * t1;
+    const Vec g = a3 - Vec::all(6.0) * a2 + Vec::all(15.0) * a1;
+    w = Vec::all(sw_) * ww;
+    f = select(q < Vec::all(1e-6), Vec::all(sf_ * -120.0), Vec::all(-5.0 * sf_) * g * iq);
   }
 
  private:
@@ -176,12 +176,12 @@ struct WendlandC2 {
     w = sw_ * t3 * t * (2.0 * q + 1.0);
     f = sf_ * (-5.0) * t3;
   }
-  void WF4(simd::V4 r2, simd::V4& w, simd::V4& f) const {
-    using simd::V4;
-    const V4 q2 = r2 * V4::all(ih_ * ih_), q = q2 * rsqrt(max(q2, V4::all(1e-24)));
-    const V4 t = max(V4::zero(), V4::all(1.0) - V4::all(0.5) * q), t3 = t * t * t;
-    w = V4::all(sw_) * t3 * t * (V4::all(2.0) * q + V4::all(1.0));
-    f = V4::all(-5.0 * sf_) * t3;
+  void WF4(simd::Vec r2, simd::Vec& w, simd::Vec& f) const {
+    using simd::Vec;
+    const Vec q2 = r2 * Vec::all(ih_ * ih_), q = q2 * rsqrt(max(q2, Vec::all(1e-24)));
+    const Vec t = max(Vec::zero(), Vec::all(1.0) - Vec::all(0.5) * q), t3 = t * t * t;
+    w = Vec::all(sw_) * t3 * t * (Vec::all(2.0) * q + Vec::all(1.0));
+    f = Vec::all(-5.0 * sf_) * t3;
   }
 
  private:

@@ -477,7 +477,7 @@ class Solver final : public Simulation {
   }
   template <bool Periodic>
   void pair_kernels_impl() {
-    using simd::V4;
+    using simd::Vec;
     const std::size_t n = ps_.size();
     const std::uint32_t* __restrict list = cells_.list();
     const std::size_t* __restrict start = cells_.starts();
@@ -491,22 +491,22 @@ class Solver final : public Simulation {
       // Thread-local copies: the compiler then keeps the kernel constants in registers
       // (through a shared object it must reload them after every store).
       const Kern kern(h);
-      const V4 rc2 = V4::all(rc * rc), zero = V4::zero();
+      const Vec rc2 = Vec::all(rc * rc), zero = Vec::zero();
 #pragma omp for schedule(static)
       for (std::size_t i = 0; i < n; ++i) {
-        V4 xi[D];
-        for (int d = 0; d < D; ++d) xi[d] = V4::all(x[d][i]);
+        Vec xi[D];
+        for (int d = 0; d < D; ++d) xi[d] = Vec::all(x[d][i]);
         for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
           const std::uint32_t* j = list + k;
-          V4 dx[D];
-          for (int d = 0; d < D; ++d) dx[d] = xi[d] - V4::gather(x[d], j);
+          Vec dx[D];
+          for (int d = 0; d < D; ++d) dx[d] = xi[d] - Vec::gather(x[d], j);
           if constexpr (Periodic) wrap4(dx);
-          V4 r2 = dx[0] * dx[0];
+          Vec r2 = dx[0] * dx[0];
           for (int d = 1; d < D; ++d) r2 = fma(dx[d], dx[d], r2);
-          V4 w, f;
+          Vec w, f;
           kern.WF4(r2, w, f);
           // Padding entries (j = i) and entries beyond the support are exact zeros.
-          const simd::M4 in = (r2 < rc2) & simd::index_ne(j, static_cast<std::uint32_t>(i));
+          const simd::Mask in = (r2 < rc2) & simd::index_ne(j, static_cast<std::uint32_t>(i));
           select(in, w, zero).store(pw + k);
           select(in, f, zero).store(pf + k);
         }
@@ -515,11 +515,11 @@ class Solver final : public Simulation {
   }
 
   // Minimum image of four displacements along the periodic axes.
-  void wrap4(simd::V4* dx) const {
+  void wrap4(simd::Vec* dx) const {
     for (int d = 0; d < D; ++d) {
       if (!p_.periodic[d]) continue;
       const double L = p_.hi[d] - p_.lo[d];
-      dx[d] = dx[d] - simd::V4::all(L) * round_nearest(dx[d] * simd::V4::all(1.0 / L));
+      dx[d] = dx[d] - simd::Vec::all(L) * round_nearest(dx[d] * simd::Vec::all(1.0 / L));
     }
   }
 
@@ -597,9 +597,7 @@ class Solver final : public Simulation {
 
   // EDAC (Ramachandran & Puri 2019, eq. 11): dp/dt = -rho c0^2 div(v) + nu_e lap(p), with the
   // divergence of the advection velocity (walls with their own velocity) and the Morris form of
-  // the Laplacian, 2 sum_j V_j (p_i - p_j) F_ij; nu_e = alpha h c0 / 8. F = (1/r) dW/dr is
-  // finite at r = 0 for our kernels, so Morris's eta^2 = 0.01 h^2 regularisation is not needed
-  // here (it changed the nearest-neighbour weight by 1 % and cost a division per pair).
+  // the Laplacian, 2 sum_j V_j (p_i - p_j) F_ij r^2 / (r^2 + eta^2); nu_e = alpha h c0 / 8.
   void compute_pressure_rate() {
     if (periodic_) pressure_rate_impl<true>();
     else pressure_rate_impl<false>();
@@ -630,24 +628,28 @@ class Solver final : public Simulation {
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       if (kind_[i] != 0) continue;
-      using simd::V4;
-      V4 div = V4::zero(), lap = V4::zero(), xi[D], ui[D];
+      using simd::Vec;
+      Vec div = Vec::zero(), lap = Vec::zero(), xi[D], ui[D];
       for (int d = 0; d < D; ++d) {
-        xi[d] = V4::all(x_[d][i]);
-        ui[d] = V4::all(vt_[d] ? vt_[d][i] : v_[d][i]);
+        xi[d] = Vec::all(x_[d][i]);
+        ui[d] = Vec::all(vt_[d] ? vt_[d][i] : v_[d][i]);
       }
-      const V4 pi = V4::all(p_field_[i]);
+      const Vec pi = Vec::all(p_field_[i]), eta2 = Vec::all(0.01 * h * h);
       for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
-        V4 q[2 * D + 2];
+        Vec q[2 * D + 2];
         pk.load(list + k, q);
-        V4 dx[D];
+        Vec dx[D];
         for (int d = 0; d < D; ++d) dx[d] = xi[d] - q[d];
         if constexpr (Periodic) wrap4(dx);
-        V4 vdotx = (ui[0] - q[D]) * dx[0];
+        Vec vdotx = (ui[0] - q[D]) * dx[0];
         for (int d = 1; d < D; ++d) vdotx = fma(ui[d] - q[D + d], dx[d], vdotx);
-        const V4 Vj = q[2 * D], F = V4::load(pf + k);
+        const Vec Vj = q[2 * D], F = Vec::load(pf + k);
         div = fma(Vj * vdotx, F, div);
-        lap = fma(Vj * (pi - q[2 * D + 1]), F, lap);
+        Vec r2 = dx[0] * dx[0];
+        for (int d = 1; d < D; ++d) r2 = fma(dx[d], dx[d], r2);
+        // Morris's factor r^2 / (r^2 + eta^2) = 1 - eta^2 / (r^2 + eta^2), eta^2 = 0.01 h^2.
+        const Vec morris = Vec::all(1.0) - eta2 * recip(r2 + eta2);
+        lap = fma(Vj * (pi - q[2 * D + 1]), F * morris, lap);
       }
       dp_[i] = rho_[i] * c2 * div.sum() + nue * 2.0 * lap.sum();
     }
@@ -763,31 +765,31 @@ class Solver final : public Simulation {
 #pragma omp parallel for schedule(static) reduction(max : vmax, amax)
     for (std::size_t i = 0; i < n; ++i) {
       if (kind_[i] != 0) continue;
-      using simd::V4;
+      using simd::Vec;
       const double mi = m_[i], rho_i = rho_[i], Vi = mi / rho_i;
-      const V4 rhoi = V4::all(rho_i), pi = V4::all(p_field_[i]), Vi2 = V4::all(Vi * Vi);
-      const V4 two_nu_rhoi = V4::all(2.0 * nu * rho_i), half = V4::all(0.5);
-      V4 xi[D], vi[D], Bi[D], acc[D], tacc[D];
+      const Vec rhoi = Vec::all(rho_i), pi = Vec::all(p_field_[i]), Vi2 = Vec::all(Vi * Vi);
+      const Vec two_nu_rhoi = Vec::all(2.0 * nu * rho_i), half = Vec::all(0.5);
+      Vec xi[D], vi[D], Bi[D], acc[D], tacc[D];
       for (int d = 0; d < D; ++d) {
-        xi[d] = V4::all(x_[d][i]); vi[d] = V4::all(v_[d][i]); Bi[d] = V4::all(rho_i * (vt_[d][i] - v_[d][i]));
-        acc[d] = V4::zero(); tacc[d] = V4::zero();
+        xi[d] = Vec::all(x_[d][i]); vi[d] = Vec::all(v_[d][i]); Bi[d] = Vec::all(rho_i * (vt_[d][i] - v_[d][i]));
+        acc[d] = Vec::zero(); tacc[d] = Vec::zero();
       }
       for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
-        V4 q[3 * D + 3];
+        Vec q[3 * D + 3];
         pk.load(list + k, q);
-        V4 dx[D];
+        Vec dx[D];
         for (int d = 0; d < D; ++d) dx[d] = xi[d] - q[d];
         if constexpr (Periodic) wrap4(dx);
-        const V4 rhoj = q[3 * D], Vj = q[3 * D + 1];
-        const V4 vvF = fma(Vj, Vj, Vi2) * V4::load(pf + k);
-        const V4 inv = recip(rhoi + rhoj);
-        const V4 pij = fma(rhoj, pi, rhoi * q[3 * D + 2]) * inv;  // Adami (2013) eq. 14
-        const V4 eta = two_nu_rhoi * rhoj * inv;
-        V4 bi = Bi[0] * dx[0], bj = q[2 * D] * dx[0];
+        const Vec rhoj = q[3 * D], Vj = q[3 * D + 1];
+        const Vec vvF = fma(Vj, Vj, Vi2) * Vec::load(pf + k);
+        const Vec inv = recip(rhoi + rhoj);
+        const Vec pij = fma(rhoj, pi, rhoi * q[3 * D + 2]) * inv;  // Adami (2013) eq. 14
+        const Vec eta = two_nu_rhoi * rhoj * inv;
+        Vec bi = Bi[0] * dx[0], bj = q[2 * D] * dx[0];
         for (int d = 1; d < D; ++d) { bi = fma(Bi[d], dx[d], bi); bj = fma(q[2 * D + d], dx[d], bj); }
         for (int a = 0; a < D; ++a) {
-          const V4 vja = q[D + a];
-          const V4 c = eta * (vi[a] - vja) - pij * dx[a] + half * fma(vi[a], bi, vja * bj);
+          const Vec vja = q[D + a];
+          const Vec c = eta * (vi[a] - vja) - pij * dx[a] + half * fma(vi[a], bi, vja * bj);
           acc[a] = fma(vvF, c, acc[a]);
           tacc[a] = fma(vvF, dx[a], tacc[a]);
         }
@@ -883,7 +885,7 @@ class Solver final : public Simulation {
     }
   }
 
-  static constexpr std::size_t kRowPad = 4;  // AVX2 doubles per vector
+  static constexpr std::size_t kRowPad = simd::kLanes;  // doubles per vector
   Params p_;
   ParticleSet ps_;
   CellList<D> cells_;
