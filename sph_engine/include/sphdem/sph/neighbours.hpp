@@ -15,6 +15,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "sphdem/sph/simd.hpp"
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -104,6 +106,9 @@ class CellList {
     order_.resize(n);
     std::vector<std::size_t> fill(cell_start_.begin(), cell_start_.end() - 1);
     for (std::size_t i = 0; i < n; ++i) order_[fill[cell_of_[i]]++] = i;  // stable: keeps index order
+    // 32-bit copy for the vector loop of build_list, padded so whole vectors can be read.
+    order32_.assign(n + simd::kLanes, 0);
+    for (std::size_t s = 0; s < n; ++s) order32_[s] = static_cast<std::uint32_t>(order_[s]);
   }
 
   // order()[k] is the particle that sorts k-th by cell (input to ParticleSet::permute).
@@ -150,20 +155,36 @@ class CellList {
         for (int q = 0; q < nc; ++q) cand += cell_start_[cells[q] + 1] - cell_start_[cells[q]];
         if (out.size() < cnt + cand + pad) out.resize(std::max(2 * out.size(), cnt + cand + pad + 1024));
         std::uint32_t* o = out.data();
-        double xi[D];
-        for (int d = 0; d < D; ++d) xi[d] = x[d][i];
-        // Branch-free compaction: every candidate is written, the count advances on a hit.
-        for (int q = 0; q < nc; ++q) {
-          const std::size_t cc = cells[q];
-          for (std::size_t s = cell_start_[cc]; s < cell_start_[cc + 1]; ++s) {
-            const std::size_t j = order_[s];
-            double dx[D];
-            for (int d = 0; d < D; ++d) dx[d] = xi[d] - x[d][j];
-            wrap_dx(dx);
-            double r2 = 0;
-            for (int d = 0; d < D; ++d) r2 += dx[d] * dx[d];
-            o[cnt] = static_cast<std::uint32_t>(j);
-            cnt += static_cast<std::size_t>((r2 < rc2) & static_cast<bool>(keep(i, j)));
+        // Candidates in runs of consecutive cells (a row of cells along axis 0 is contiguous in
+        // the cell order), tested kLanes at a time; hits are compacted branch-free, in the
+        // same order as a scalar scan.
+        using simd::Vec;
+        Vec xi[D];
+        for (int d = 0; d < D; ++d) xi[d] = Vec::all(x[d][i]);
+        const Vec rc2v = Vec::all(rc2);
+        for (int q = 0; q < nc;) {
+          int q2 = q + 1;
+          while (q2 < nc && cells[q2] == cells[q2 - 1] + 1) ++q2;
+          const std::size_t a = cell_start_[cells[q]], b = cell_start_[cells[q2 - 1] + 1];
+          q = q2;
+          for (std::size_t s = a; s < b; s += simd::kLanes) {
+            const std::uint32_t* jj = order32_.data() + s;
+            Vec r2 = Vec::zero();
+            for (int d = 0; d < D; ++d) {
+              Vec dx = xi[d] - Vec::gather(x[d], jj);
+              if (box_.periodic[d]) {
+                const Vec L = Vec::all(box_.hi[d] - box_.lo[d]);
+                dx = dx - L * round_nearest(dx / L);
+              }
+              r2 = fma(dx, dx, r2);
+            }
+            const int valid = static_cast<int>(std::min<std::size_t>(simd::kLanes, b - s));
+            const unsigned hit = simd::bits((r2 < rc2v) & simd::first_lanes(valid));
+            for (int l = 0; l < valid; ++l) {
+              const std::size_t j = jj[l];
+              o[cnt] = jj[l];
+              cnt += ((hit >> l) & 1u) & static_cast<unsigned>(static_cast<bool>(keep(i, j)));
+            }
           }
         }
         while ((cnt - before) % pad != 0) o[cnt++] = static_cast<std::uint32_t>(i);
@@ -248,7 +269,7 @@ class CellList {
   std::size_t n_ = 0;
   std::array<double, D> glo_{}, h_{};
   std::array<int, D> nc_{};
-  std::vector<std::uint32_t> cell_of_;
+  std::vector<std::uint32_t> cell_of_, order32_;
   std::vector<std::size_t> cell_start_, order_;
   std::vector<std::size_t> start_;
   std::vector<std::uint32_t> list_;

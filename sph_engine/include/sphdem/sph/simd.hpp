@@ -58,6 +58,8 @@ inline Vec select(Mask m, Vec a, Vec b) { return _mm512_mask_blend_pd(m.m, b.v, 
 inline Mask index_ne(const std::uint32_t* j, std::uint32_t i) {
   return {_mm256_cmpneq_epi32_mask(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(j)), _mm256_set1_epi32(static_cast<int>(i)))};
 }
+inline unsigned bits(Mask m) { return m.m; }  // lane l -> bit l
+inline Mask first_lanes(int count) { return {static_cast<__mmask8>((1u << count) - 1u)}; }
 // 14-bit estimates, two Newton steps: relative error ~1e-16.
 inline Vec rsqrt(Vec a) {
   Vec y = _mm512_rsqrt14_pd(a.v);
@@ -124,6 +126,11 @@ inline Mask index_ne(const std::uint32_t* j, std::uint32_t i) {
   const __m128i e = _mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(j)), _mm_set1_epi32(static_cast<int>(i)));
   return {_mm256_castsi256_pd(_mm256_xor_si256(_mm256_cvtepi32_epi64(e), _mm256_set1_epi64x(-1)))};
 }
+inline unsigned bits(Mask m) { return static_cast<unsigned>(_mm256_movemask_pd(m.m)); }
+inline Mask first_lanes(int count) {
+  const __m256i lane = _mm256_setr_epi64x(0, 1, 2, 3);
+  return {_mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(count), lane))};
+}
 // 1/sqrt(a) for a > 0: the single-precision estimate (relative error below 4e-4) refined by
 // three Newton steps in double, each squaring the error, to round-off (about 1 ulp); about
 // half the cost of sqrt and a division.
@@ -182,6 +189,8 @@ struct Mask {
 inline Mask operator<(Vec a, Vec b) { Mask r; for (int l = 0; l < kLanes; ++l) r.m[l] = a.v[l] < b.v[l]; return r; }
 inline Vec select(Mask m, Vec a, Vec b) { Vec r; for (int l = 0; l < kLanes; ++l) r.v[l] = m.m[l] ? a.v[l] : b.v[l]; return r; }
 inline Mask index_ne(const std::uint32_t* j, std::uint32_t i) { Mask r; for (int l = 0; l < kLanes; ++l) r.m[l] = j[l] != i; return r; }
+inline unsigned bits(Mask m) { unsigned b = 0; for (int l = 0; l < kLanes; ++l) b |= static_cast<unsigned>(m.m[l]) << l; return b; }
+inline Mask first_lanes(int count) { Mask r; for (int l = 0; l < kLanes; ++l) r.m[l] = l < count; return r; }
 inline Vec rsqrt(Vec a) { Vec r; for (int l = 0; l < kLanes; ++l) r.v[l] = 1.0 / std::sqrt(a.v[l]); return r; }
 inline Vec recip(Vec a) { Vec r; for (int l = 0; l < kLanes; ++l) r.v[l] = 1.0 / a.v[l]; return r; }
 inline void load_transposed(const double* const p[kLanes], Vec* c) {
