@@ -472,10 +472,13 @@ class Solver final : public Simulation {
   void pair_kernels() {
     const std::size_t np = cells_.pair_count();
     if (pw_.size() < np) { pw_.resize(np); pf_.resize(np); }
-    if (periodic_) pair_kernels_impl<true>();
-    else pair_kernels_impl<false>();
+    rho_new_.resize(ps_.size());
+    // The plain summation density is summed here, on the fly, so fluid rows need not store W.
+    const bool sum = p_.density == DensityMode::Summation;
+    if (periodic_) sum ? pair_kernels_impl<true, true>() : pair_kernels_impl<true, false>();
+    else sum ? pair_kernels_impl<false, true>() : pair_kernels_impl<false, false>();
   }
-  template <bool Periodic>
+  template <bool Periodic, bool Sum>
   void pair_kernels_impl() {
     using simd::Vec;
     const std::size_t n = ps_.size();
@@ -483,6 +486,8 @@ class Solver final : public Simulation {
     const std::size_t* __restrict start = cells_.starts();
     double* __restrict pw = pw_.data();
     double* __restrict pf = pf_.data();
+    double* __restrict rho_new = rho_new_.data();
+    const unsigned char* __restrict kind = kind_.data();
     std::array<const double* __restrict, D> x;
     for (int d = 0; d < D; ++d) x[d] = x_[d];
     const double h = p_.h, rc = rc_;
@@ -491,11 +496,14 @@ class Solver final : public Simulation {
       // Thread-local copies: the compiler then keeps the kernel constants in registers
       // (through a shared object it must reload them after every store).
       const Kern kern(h);
+      const double w0 = kern.W(0.0);  // the self term (not in the list)
       const Vec rc2 = Vec::all(rc * rc), zero = Vec::zero();
 #pragma omp for schedule(static)
       for (std::size_t i = 0; i < n; ++i) {
         Vec xi[D];
         for (int d = 0; d < D; ++d) xi[d] = Vec::all(x[d][i]);
+        const bool fused = Sum && kind[i] == 0;
+        Vec wsum = zero;
         for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
           const std::uint32_t* j = list + k;
           Vec dx[D];
@@ -507,9 +515,12 @@ class Solver final : public Simulation {
           kern.WF4(r2, w, f);
           // Padding entries (j = i) and entries beyond the support are exact zeros.
           const simd::Mask in = (r2 < rc2) & simd::index_ne(j, static_cast<std::uint32_t>(i));
-          select(in, w, zero).store(pw + k);
+          const Vec win = select(in, w, zero);
+          if (fused) wsum += win;
+          else win.store(pw + k);
           select(in, f, zero).store(pf + k);
         }
+        if (fused) rho_new[i] = m_[i] * (w0 + wsum.sum());
       }
     }
   }
@@ -529,25 +540,24 @@ class Solver final : public Simulation {
     if (periodic_) cells_.wrap_dx(dx);
   }
 
+  // Summation density (rho_i = m_i sum_j W_ij) is summed by pair_kernels; the normalised
+  // summation of paper eq. 2, sum_j m_j W_ij / sum_j (m_j / rho_j) W_ij, is summed here.
   void compute_density() {
     const std::size_t n = ps_.size();
-    const double h = p_.h;
-    const Kern kern(h);
-    const bool norm = p_.density == DensityMode::NormalisedSummation;
-
-    const double w0 = kern.W(0.0);  // the self term (not in the list)
-    rho_new_.resize(n);
+    if (p_.density == DensityMode::NormalisedSummation) {
+      const Kern kern(p_.h);
+      const double w0 = kern.W(0.0);  // the self term (not in the list)
 #pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (kind_[i] != 0) continue;
-      double s = norm ? m_[i] * w0 : w0, sv = norm ? m_[i] / rho_[i] * w0 : 0.0;
-      for (std::size_t k = cells_.begin(i); k < cells_.end(i); ++k) {
-        const std::size_t j = cells_.at(k);
-        const double w = pw_[k];
-        if (norm) { s += m_[j] * w; sv += m_[j] / rho_[j] * w; }
-        else s += w;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (kind_[i] != 0) continue;
+        double s = m_[i] * w0, sv = m_[i] / rho_[i] * w0;
+        for (std::size_t k = cells_.begin(i); k < cells_.end(i); ++k) {
+          const std::size_t j = cells_.at(k);
+          s += m_[j] * pw_[k];
+          sv += m_[j] / rho_[j] * pw_[k];
+        }
+        rho_new_[i] = s / sv;
       }
-      rho_new_[i] = norm ? s / sv : m_[i] * s;
     }
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i)
