@@ -3,7 +3,8 @@
 
 For each resolution N (default 25 and 50) both codes run single-threaded to t = 10 s, one job
 at a time: sphdem's `sph` (cases/cavity/cavity.toml) and PySPH's own cavity example
-(benchmarks/peers/pysph_cavity.py). Reported: CPU seconds, particle-steps per CPU second (all
+(benchmarks/peers/pysph_cavity.py); sphdem runs before and after PySPH and is charged the mean.
+Reported: CPU seconds, particle-steps per CPU second (all
 particles and fluid only), RMS centreline errors against the converged solution, and the
 ratios. sphdem's errors are the time average over t = 9-10 s (docs/physics.md); PySPH's are
 its own post-processing (average of its last 5 outputs, fluid and walls), the figures its
@@ -75,8 +76,15 @@ def main():
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for n in a.nx:
-            rows.append(run_sphdem(a.sph, n, os.path.join(tmp, f"sphdem_{n}")))
-            rows.append(run_pysph(n, tmp))
+            # sphdem runs before and after PySPH and is charged the mean of the two CPU times:
+            # the shared machine's speed drifts over a PySPH run of minutes.
+            before = run_sphdem(a.sph, n, os.path.join(tmp, f"sphdem_{n}_a"))
+            peer = run_pysph(n, tmp)
+            after = run_sphdem(a.sph, n, os.path.join(tmp, f"sphdem_{n}_b"))
+            print(f"N = {n}: sphdem CPU {before['cpu_s']:.2f} s before and {after['cpu_s']:.2f} s after "
+                  f"PySPH's {peer['cpu_s']:.1f} s", flush=True)
+            before["cpu_s"] = 0.5 * (before["cpu_s"] + after["cpu_s"])
+            rows += [before, peer]
     for r in rows:
         r["psteps_per_cpu_s"] = r["n_total"] * r["steps"] / r["cpu_s"]
         r["fluid_psteps_per_cpu_s"] = r["n_fluid"] * r["steps"] / r["cpu_s"]
