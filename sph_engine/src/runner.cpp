@@ -76,6 +76,9 @@ RunSummary run(Simulation& sim, const RunOptions& opt, std::ostream& log) {
         << st.density_seconds << " s, forces " << st.force_seconds << " s), " << s.snapshots
         << " snapshot(s)" << (out ? " in " + s.out_dir : std::string()) << "\n"
         << std::defaultfloat;
+    if (st.wall_reflections > 0)
+      log << "sph: note: " << st.wall_reflections
+          << " time(s) a fluid particle crossed a wall plane and was reflected back (docs/physics.md, \"Walls\")\n";
   }
   return s;
 }

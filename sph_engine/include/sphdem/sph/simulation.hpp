@@ -42,6 +42,7 @@ struct RunStats {
   double neighbour_seconds = 0, density_seconds = 0, force_seconds = 0;
   double pairs_per_step = 0;  // average neighbour-list entries per step (all particles)
   long list_builds = 0;       // neighbour-list rebuilds
+  long wall_reflections = 0;  // fluid particles put back across a wall plane (see Solver::reflect_at_walls)
 };
 
 class Simulation {

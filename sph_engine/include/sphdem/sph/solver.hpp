@@ -92,6 +92,7 @@ class Solver final : public Simulation {
     }
     move_walls(dt);
     wrap_periodic();
+    reflect_at_walls();
     ++step_;
     t_ += dt;
     if (2.0 * max_displacement() > p_.skin) refresh_neighbours(true);
@@ -694,6 +695,31 @@ class Solver final : public Simulation {
       }
     }
   }
+  // Safety net, not a boundary model: a fluid particle that drifts across the plane of a box
+  // wall (its dummy particles failed to hold it, as happens rarely at the corner where the
+  // lid drags fluid into the side wall at h = 1.2 dx) is mirrored back inside, with its
+  // normal velocity reversed. Counted in the run statistics and reported at the end of a run.
+  void reflect_at_walls() {
+    long count = 0;
+    const std::size_t n = ps_.size();
+    for (int d = 0; d < D; ++d) {
+      if (p_.periodic[d]) continue;
+      for (int side = 0; side < 2; ++side) {
+        if (!p_.wall[2 * d + side]) continue;
+        const double plane = side == 0 ? p_.lo[d] : p_.hi[d], sign = side == 0 ? 1.0 : -1.0;
+#pragma omp parallel for schedule(static) reduction(+ : count)
+        for (std::size_t i = 0; i < n; ++i) {
+          if (kind_[i] != 0 || sign * (x_[d][i] - plane) >= 0.0) continue;
+          x_[d][i] = 2.0 * plane - x_[d][i];
+          v_[d][i] = sign * std::abs(v_[d][i]);
+          if (vt_[d]) vt_[d][i] = sign * std::abs(vt_[d][i]);
+          ++count;
+        }
+      }
+    }
+    stats_.wall_reflections += count;
+  }
+
   double wall_factor_at(double t) const {
     if (p_.wall_ramp <= 0 || t >= p_.wall_ramp) return 1.0;
     return 0.5 * (1.0 - std::cos(std::numbers::pi * t / p_.wall_ramp));
@@ -879,7 +905,9 @@ class Solver final : public Simulation {
           const double L = p_.hi[d] - p_.lo[d];
           const double lo = p_.wall[2 * d] ? p_.lo[d] - p_.wall_layers * p_.dx : p_.lo[d] - L;
           const double hi = p_.wall[2 * d + 1] ? p_.hi[d] + p_.wall_layers * p_.dx : p_.hi[d] + L;
-          if (x_[d][i] < lo || x_[d][i] > hi) { what = "position (left the domain)"; val = x_[d][i]; }
+          static const char* const axis_msg[3] = {"position x (left the domain)", "position y (left the domain)",
+                                                  "position z (left the domain)"};
+          if (x_[d][i] < lo || x_[d][i] > hi) { what = axis_msg[d]; val = x_[d][i]; }
         }
       }
       if (!what && !(rho_[i] > 0.5 * p_.rho0 * frac_[i] && rho_[i] < 2.0 * p_.rho0)) {
