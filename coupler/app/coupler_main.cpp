@@ -1,7 +1,7 @@
 // `sphdem-coupler`: coupled liquid-solid runs (SPH fluid + YADE beads).
 //   sphdem-coupler run CASE.toml [--dem SCRIPT.py] [--out DIR] [--set key=value]... [--end T]
-//                                [--threads N] [--quiet]
-//   sphdem-coupler check CASE.toml [--dem SCRIPT.py] [--set key=value]...
+//                                [--threads N] [--quiet|--verbose]
+//   sphdem-coupler check CASE.toml [--dem SCRIPT.py] [--set key=value]... [--no-trial]
 // The DEM script comes from --dem, else from [coupling].dem_script (relative to the case file);
 // without one the run is single phase (no DEM process).
 // Exit codes: 0 success, 1 bad input (case file, options, missing script), 2 numerical blow-up,
@@ -10,6 +10,9 @@
 #include <omp.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -17,6 +20,7 @@
 
 #include "sphdem/coupling/coupled_solver.hpp"
 #include "sphdem/sph/params.hpp"
+#include "sphdem/sph/progress.hpp"
 
 namespace fs = std::filesystem;
 using namespace sphdem;
@@ -56,7 +60,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   double end_time = 0;
   int threads = 0;
-  bool quiet = false;
+  bool quiet = false, verbose = false, no_trial = false;
+  app.footer("Exit codes: 0 success, 1 bad input (case file, options, missing script), 2 numerical blow-up,\n"
+             "3 DEM side failed (script error, crash, hang), 4 other run-time failure (I/O, momentum balance).");
   auto* run_cmd = app.add_subcommand("run", "Run a coupled case to its end time");
   run_cmd->add_option("case", case_path, "Case file (TOML)")->required();
   run_cmd->add_option("--dem", dem, "YADE script of the beads (default: [coupling].dem_script)");
@@ -67,10 +73,13 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--end", end_time, "Override time.end [s]")->check(positive);
   run_cmd->add_option("--threads,-j", threads, "OpenMP threads of the SPH side")->check(positive);
   run_cmd->add_flag("--quiet,-q", quiet, "Only errors");
+  run_cmd->add_flag("--verbose,-v", verbose, "Also every snapshot written");
   auto* check_cmd = app.add_subcommand("check", "Validate a case and print what would run");
   check_cmd->add_option("case", case_path, "Case file (TOML)")->required();
   check_cmd->add_option("--dem", dem, "YADE script of the beads");
   check_cmd->add_option("--set", sets, "Override a case key");
+  check_cmd->add_flag("--no-trial", no_trial,
+                      "Do not time four trial intervals (no run-time estimate; nothing is stepped)");
   // Bad options are bad input: exit 1 (CLI11 would return its own codes, 100+).
   try { app.parse(argc, argv); } catch (const CLI::ParseError& e) { return app.exit(e) == 0 ? 0 : 1; }
   if (threads > 0) omp_set_num_threads(threads);
@@ -126,6 +135,22 @@ int main(int argc, char** argv) {
                 << ", reaction on fluid (eq. 11) " << (peer ? "on" : "off")
                 << ", fluid fraction (eq. 13) " << (peer && cp.fluid_fraction ? "on" : "off")
                 << ", gravity [" << vec3(cp.gravity) << "] m/s^2\n";
+      if (!no_trial) {
+        // Trial intervals, nothing written: one for start-up, then the median of three times the
+        // estimate (the DEM side sees its first intervals, which check then discards).
+        const long n_iv = static_cast<long>(std::ceil(p.t_end / cs.dt_couple()));
+        cs.advance();
+        std::vector<double> w;
+        for (int k = 0; k < 3; ++k) {
+          const auto t0 = std::chrono::steady_clock::now();
+          cs.advance();
+          w.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        }
+        std::sort(w.begin(), w.end());
+        std::cout << "  estimated run time " << sph::format_duration(w[1] * n_iv) << " on "
+                  << omp_get_max_threads() << " SPH thread(s) (" << w[1] * 1e3
+                  << " ms per interval, median of 3 trial intervals; output not included)\n";
+      }
       if (peer) peer->shutdown();
       return 0;
     }
@@ -133,6 +158,8 @@ int main(int argc, char** argv) {
     ro.out_dir = out_dir;
     ro.end_time = end_time;
     ro.quiet = quiet;
+    ro.verbose = verbose;
+    ro.terminal = sph::stdout_is_terminal();
     coupling::run_coupled(cs, ro, std::cout);
     if (peer) peer->shutdown();
   } catch (const sph::CaseError& e) {  // case and DEM script disagree (dimension, bead size)

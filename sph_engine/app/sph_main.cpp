@@ -1,5 +1,5 @@
 // `sph`: the single-phase SPH program.
-//   sph run CASE.toml [--out DIR] [--set key=value]... [--end T] [--threads N] [--quiet]
+//   sph run CASE.toml [--out DIR] [--set key=value]... [--end T] [--threads N] [--quiet|--verbose]
 //   sph check CASE.toml [--set key=value]...
 //   sph schema [--markdown]
 // Exit codes: 0 success, 1 bad input (case file, options), 2 numerical blow-up, 3 I/O or other
@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "sphdem/sph/case_file.hpp"
+#include "sphdem/sph/progress.hpp"
 #include "sphdem/sph/runner.hpp"
 #include "sphdem/sph/simulation.hpp"
 
@@ -18,11 +19,13 @@ using namespace sphdem::sph;
 int main(int argc, char** argv) {
   CLI::App app{"sph: weakly compressible SPH fluid engine of sphdem"};
   app.require_subcommand(1);
+  app.footer("Exit codes: 0 success, 1 bad input (case file, options), 2 numerical blow-up, 3 I/O or other\n"
+             "run-time failure.");
   std::string case_path, out_dir;
   std::vector<std::string> sets;
   double end_time = 0;
   int threads = 0;
-  bool quiet = false, markdown = false;
+  bool quiet = false, verbose = false, markdown = false;
 
   auto* run_cmd = app.add_subcommand("run", "Run a case to its end time");
   run_cmd->add_option("case", case_path, "Case file (TOML)")->required();
@@ -33,6 +36,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--end", end_time, "Override time.end [s]")->check(positive);
   run_cmd->add_option("--threads,-j", threads, "OpenMP threads (default: OMP_NUM_THREADS or all)")->check(positive);
   run_cmd->add_flag("--quiet,-q", quiet, "Only errors");
+  run_cmd->add_flag("--verbose,-v", verbose, "Also every snapshot written and neighbour-list statistics");
   auto* check_cmd = app.add_subcommand("check", "Validate a case and print what would run");
   check_cmd->add_option("case", case_path, "Case file (TOML)")->required();
   check_cmd->add_option("--set", sets, "Override a case key");
@@ -70,6 +74,8 @@ int main(int argc, char** argv) {
     opt.out_dir = out_dir;
     opt.end_time = end_time;
     opt.quiet = quiet;
+    opt.verbose = verbose;
+    opt.terminal = stdout_is_terminal();
     run(*sim, opt, std::cout);
   } catch (const BlowUp& e) {
     std::cerr << "sph: error: " << e.what() << "\n";

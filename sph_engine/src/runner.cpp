@@ -6,8 +6,10 @@
 #include <cmath>
 #include <iomanip>
 #include <ostream>
+#include <sstream>
 
 #include "sphdem/sph/output.hpp"
+#include "sphdem/sph/progress.hpp"
 
 namespace sphdem::sph {
 
@@ -32,12 +34,19 @@ RunSummary run(Simulation& sim, const RunOptions& opt, std::ostream& log) {
   }
   long n_out = 0;
   double next_out = 0;  // = n_out * interval, not accumulated, so snapshot times stay exact
-  double next_log = p.log_interval;
   const double eps = 1e-12 * t_end;
+  Progress progress(log, "sph", t_end,
+                    std::to_string(sim.fluid_count()) + " fluid + " + std::to_string(sim.wall_count()) +
+                        " wall particles",
+                    ProgressOptions{opt.quiet, opt.terminal, p.log_interval});
   auto snapshot = [&] {
     if (!out) return;
-    out->write(sim.particles(), sim.time(), sim.step_count());
+    const std::string path = out->write(sim.particles(), sim.time(), sim.step_count());
     ++s.snapshots;
+    if (opt.verbose && !opt.quiet) {
+      progress.clear();
+      log << "sph: snapshot " << s.snapshots << " at t = " << sim.time() << " s: " << path << "\n";
+    }
   };
   // Snapshots at t = 0 and at start + k * interval.
   auto next_time = [&] {
@@ -52,17 +61,13 @@ RunSummary run(Simulation& sim, const RunOptions& opt, std::ostream& log) {
     double cap = std::min(t_end, next_out) - sim.time();
     sim.step(cap);
     if (out && sim.time() >= next_out - eps) { snapshot(); ++n_out; next_out = next_time(); }
-    if (!opt.quiet && p.log_interval > 0 && elapsed() >= next_log) {
-      next_log += p.log_interval;
-      const double frac = sim.time() / t_end, w = elapsed();
-      log << "sph: t = " << std::setprecision(5) << sim.time() << " s (" << std::fixed
-          << std::setprecision(1) << 100 * frac << "%), step " << sim.step_count() << ", "
-          << std::setprecision(0) << sim.step_count() / w << " steps/s, ETA "
-          << std::setprecision(0) << w * (1 - frac) / std::max(frac, 1e-9) << " s, KE "
-          << std::defaultfloat << std::setprecision(4) << sim.kinetic_energy() << " J\n";
-      log << std::defaultfloat;
-    }
+    progress.update(sim.time(), sim.step_count(), [&] {
+      std::ostringstream ke;
+      ke << "KE " << std::setprecision(4) << sim.kinetic_energy() << " J";
+      return ke.str();
+    });
   }
+  progress.clear();
   s.steps = sim.step_count();
   s.time = sim.time();
   s.wall_seconds = elapsed();
@@ -76,6 +81,10 @@ RunSummary run(Simulation& sim, const RunOptions& opt, std::ostream& log) {
         << st.density_seconds << " s, forces " << st.force_seconds << " s), " << s.snapshots
         << " snapshot(s)" << (out ? " in " + s.out_dir : std::string()) << "\n"
         << std::defaultfloat;
+    if (opt.verbose)
+      log << "sph: " << st.list_builds << " neighbour-list builds (every " << std::setprecision(3)
+          << static_cast<double>(s.steps) / std::max<long>(st.list_builds, 1) << " steps on average), "
+          << st.pairs_per_step << " list entries per step\n" << std::defaultfloat;
     if (st.wall_reflections > 0)
       log << "sph: note: " << st.wall_reflections
           << " time(s) a fluid particle crossed a wall plane and was reflected back (docs/physics.md, \"Walls\")\n";

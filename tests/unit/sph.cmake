@@ -30,3 +30,11 @@ if(SPHDEM_HOST_HAS_AVX2 AND NOT SPHDEM_ISA STREQUAL "avx2")
   target_include_directories(test_sph_simd_avx2 PRIVATE ${PROJECT_SOURCE_DIR}/sph_engine/include)
   target_compile_options(test_sph_simd_avx2 PRIVATE -march=x86-64-v3)
 endif()
+# Progress lines: in place on a terminal, plain in a pipe, --verbose and --quiet.
+find_program(SPHDEM_SCRIPT_PROGRAM script)
+if(SPHDEM_SCRIPT_PROGRAM)
+  add_test(NAME sph_progress_lines
+    COMMAND sh ${CMAKE_CURRENT_LIST_DIR}/progress_test.sh $<TARGET_FILE:sph>
+            ${PROJECT_SOURCE_DIR}/cases/cavity/cavity.toml ${CMAKE_CURRENT_BINARY_DIR}/progress_test)
+  set_tests_properties(sph_progress_lines PROPERTIES LABELS unit TIMEOUT 120)
+endif()

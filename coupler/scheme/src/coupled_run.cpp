@@ -8,9 +8,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <sstream>
 #include <ostream>
 
 #include "sphdem/coupling/coupled_solver.hpp"
+#include "sphdem/sph/progress.hpp"
 #include "sphdem/sph/h5_attributes.hpp"
 #include "sphdem/sph/output.hpp"
 
@@ -140,7 +142,7 @@ CoupledRunSummary run_coupled(CoupledSolver& cs, const CoupledRunOptions& opt, s
   const double eps = 1e-9 * cs.dt_couple();
   const double out_iv = p.output_interval;
   long n_out = 0;
-  double next_out = 0, next_series = 0, next_log = p.log_interval;
+  double next_out = 0, next_series = 0;
   const IntervalReport* last = nullptr;
   auto write_row = [&] {
     if (!series.is_open()) return;
@@ -160,12 +162,23 @@ CoupledRunSummary run_coupled(CoupledSolver& cs, const CoupledRunOptions& opt, s
            << ',' << vm[1] << ',' << vm[2] << ',' << ym << '\n';
     series.flush();
   };
+  sph::Progress progress(log, "coupler", t_end,
+                         std::to_string(sim.fluid_count()) + " fluid + " + std::to_string(sim.wall_count()) +
+                             " wall particles, " +
+                             (cs.has_beads() ? std::to_string(cs.peer()->n_beads()) : std::string("no")) + " beads",
+                         sph::ProgressOptions{opt.quiet, opt.terminal, p.log_interval});
   auto snapshot = [&] {
     if (!fluid_out) return;
-    fluid_out->write(sim.particles(), cs.time(), sim.step_count());
+    const std::string path = fluid_out->write(sim.particles(), cs.time(), sim.step_count());
     // No bead file before the DEM side reported states (YADE reports them after interval 0).
-    if (bead_out && cs.has_bead_state()) bead_out->write(cs, cs.time(), sim.step_count());
+    std::string bpath;
+    if (bead_out && cs.has_bead_state()) bpath = bead_out->write(cs, cs.time(), sim.step_count());
     ++s.snapshots;
+    if (opt.verbose && !opt.quiet) {
+      progress.clear();
+      log << "coupler: snapshot " << s.snapshots << " at t = " << cs.time() << " s: " << path
+          << (bpath.empty() ? std::string() : " and " + bpath) << std::endl;
+    }
   };
   auto finish = [&] {
     s.intervals = cs.intervals();
@@ -191,20 +204,17 @@ CoupledRunSummary run_coupled(CoupledSolver& cs, const CoupledRunOptions& opt, s
         write_row();
         next_series = cs.time() + cs.params().series_interval;
       }
-      if (!opt.quiet && p.log_interval > 0 && elapsed() >= next_log) {
-        next_log += p.log_interval;
-        const double frac = cs.time() / t_end, w = elapsed();
-        log << "coupler: t = " << std::setprecision(5) << cs.time() << " s (" << std::fixed
-            << std::setprecision(1) << 100 * frac << "%), interval " << cs.intervals() << ", SPH step "
-            << sim.step_count() << ", ETA " << std::setprecision(0) << w * (1 - frac) / std::max(frac, 1e-9)
-            << " s, " << std::defaultfloat << std::setprecision(4) << "KE fluid " << cs.fluid_ke()
-            << " J, beads " << cs.bead_ke() << " J, worst impulse mismatch " << cs.worst_mismatch()
-            << std::endl
-            << std::defaultfloat;
-      }
+      progress.update(cs.time(), sim.step_count(), [&] {
+        std::ostringstream l;
+        l << "interval " << cs.intervals() << ", " << std::setprecision(4) << "KE fluid " << cs.fluid_ke()
+          << " J, beads " << cs.bead_ke() << " J, worst impulse mismatch " << cs.worst_mismatch();
+        return l.str();
+      });
     }
+    progress.clear();
   } catch (...) {
     // Keep what was written readable and say where the run stopped.
+    progress.clear();
     finish();
     if (series.is_open()) series.flush();
     if (!opt.quiet)

@@ -11,6 +11,8 @@ struct RunOptions {
   std::string out_dir;      // overrides the case's output.directory when not empty
   double end_time = 0;      // overrides time.end when > 0
   bool quiet = false;
+  bool verbose = false;     // also each snapshot and the list rebuilds
+  bool terminal = false;    // progress as one line rewritten in place (interactive terminal)
   bool write_output = true;
 };
 

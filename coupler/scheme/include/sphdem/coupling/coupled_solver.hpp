@@ -149,6 +149,8 @@ struct CoupledRunOptions {
   std::string out_dir;
   double end_time = 0;  // overrides time.end when > 0
   bool quiet = false;
+  bool verbose = false;   // also every snapshot written
+  bool terminal = false;  // progress as one line rewritten in place (interactive terminal)
   bool write_output = true;
 };
 
