@@ -124,6 +124,13 @@ std::vector<KeySpec> build_schema() {
               "Settling phase: until this time fluid velocities are relaxed towards zero with a "
               "time constant of a tenth of it (to start a tank at rest without its transient).")), 0, inf);
   range(add(K("initial.seed", T::Int, "-", "1", "Seed of the perturbation.")), 0, 4e9);
+  add(K("initial.velocity_field", T::String, "-", "uniform",
+        "`uniform` (each fluid block's velocity) or `taylor_green`: the 2D Taylor-Green vortex on "
+        "the domain (period L = domain length along x), u = -U cos(2 pi x/L) sin(2 pi y/L), "
+        "v = U sin(2 pi x/L) cos(2 pi y/L), with its pressure -rho U^2 (cos 4 pi x/L + "
+        "cos 4 pi y/L)/4 (Taylor & Green 1937).")).choices = {"uniform", "taylor_green"};
+  range(add(K("initial.velocity_amplitude", T::Float, "m/s", "0",
+              "U of `initial.velocity_field = taylor_green`.")), 0, inf);
 
   add(K("output", T::Table, "", "", "Snapshots (HDF5 + XDMF) and log."));
   range(add(K("output.interval", T::Float, "s", "end/20", "Simulated time between snapshots.")), 0, inf, true);

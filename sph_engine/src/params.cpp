@@ -121,6 +121,12 @@ Params Params::from_case(const CaseFile& cf) {
   p.perturbation = cf.get_float("initial.perturbation");
   p.seed = cf.get_int("initial.seed");
   p.damping_time = cf.get_float("initial.damping_time");
+  p.taylor_green = cf.get_string("initial.velocity_field") == "taylor_green";
+  p.tg_amplitude = cf.get_float("initial.velocity_amplitude");
+  if (p.taylor_green && p.dim != 2)
+    cf.fail("initial.velocity_field", "taylor_green is a 2D field (case.dimension = 2)");
+  if (p.taylor_green && p.tg_amplitude <= 0)
+    cf.fail("initial.velocity_amplitude", "taylor_green needs an amplitude > 0 m/s");
   p.output_interval = cf.has("output.interval") ? cf.get_float("output.interval") : p.t_end / 20.0;
   p.output_dir = cf.has("output.directory") ? cf.get_string("output.directory") : "out/" + p.name;
   p.log_interval = cf.get_float("output.log_interval");

@@ -100,3 +100,27 @@ TEST(Validation, HydrostaticTank2D) {
 TEST(Validation, HydrostaticTank3D) {
   check_hydrostatic("hydrostatic_3d", {"sph.spacing=0.02"}, 0.24, 1.0);
 }
+
+// Taylor-Green vortex at Re = 100 (cases/taylor_green, 40 x 40, to t = 1 s = 1 L/U): the kinetic
+// energy at each tabulated time of taylor_green_re100_decay.csv within 7 % of the exact decay
+// (measured 2026-12-14: worst 5.2 % at 40 x 40 over snapshots every 0.1 s; 4.1 % at 50 x 50 and 9.8 % at 25 x 25 to
+// t = 2 s; a perfect lattice, without the 5 % perturbation, is 45 % low at t = 0.6 s).
+TEST(Validation, TaylorGreenDecayRe100) {
+  auto sim = load("taylor_green", {"sph.spacing=0.025", "time.end=1.0"});
+  const double ke0 = sim->kinetic_energy();
+  ASSERT_NEAR(ke0, 0.25, 0.25 * 2e-3);  // rho U^2 L^2 / 4 per unit depth (lattice quadrature)
+  const auto ref = sphdem::testing::read_csv(kRef + "taylor_green_re100_decay.csv");
+  const auto& t = ref.at("t_U_over_L");
+  const auto& ke = ref.at("KE_over_KE0");
+  int checked = 0;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (t[k] <= 0 || t[k] > 1.0 + 1e-9) continue;
+    advance_to(*sim, t[k]);
+    const double rel = sim->kinetic_energy() / ke0 / ke[k] - 1.0;
+    EXPECT_LT(std::abs(rel), 0.07) << "KE at t = " << t[k] << " s: " << sim->kinetic_energy() / ke0
+                                   << " of the initial, exact " << ke[k];
+    RecordProperty("ke_error_t" + std::to_string(k), std::to_string(rel));
+    ++checked;
+  }
+  EXPECT_GE(checked, 4);
+}

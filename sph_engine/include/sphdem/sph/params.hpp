@@ -51,6 +51,8 @@ struct Params {
   bool hydrostatic = false;
   double perturbation = 0.0;
   long seed = 1;
+  bool taylor_green = false;     // initial.velocity_field
+  double tg_amplitude = 0.0;     // m/s
   double damping_time = 0.0;    // s
   // output
   double output_interval = 0.0;

@@ -47,6 +47,7 @@ class Solver final : public Simulation {
     if (p_.density == DensityMode::Continuity) compute_density_rate();
     else compute_density();
     apply_eos();
+    if (p_.taylor_green && p_.edac) set_taylor_green_pressure();
     if (p_.edac) compute_pressure_rate();
     apply_walls();
     compute_forces();
@@ -393,6 +394,16 @@ class Solver final : public Simulation {
       }
       double rho = p_.rho0;
       if (p_.hydrostatic && pts[i].kind == 0) rho = hydrostatic_density(pts[i].x);
+      if constexpr (D == 2) {
+        if (p_.taylor_green && pts[i].kind == 0) {
+          const double L = p_.hi[0] - p_.lo[0], k = 2.0 * std::numbers::pi / L, U = p_.tg_amplitude;
+          const double X = pts[i].x[0] - p_.lo[0], Y = pts[i].x[1] - p_.lo[1];
+          const double u = -U * std::cos(k * X) * std::sin(k * Y), w = U * std::sin(k * X) * std::cos(k * Y);
+          v_[0][i] = u;
+          v_[1][i] = w;
+          if (vt_[0]) { vt_[0][i] = u; vt_[1][i] = w; }
+        }
+      }
       rho_[i] = rho;
       m0_[i] = m_[i] = (p_.density == DensityMode::Continuity ? rho : p_.rho0) * vol;
       frac_[i] = 1.0;
@@ -420,6 +431,18 @@ class Solver final : public Simulation {
       return p_.eos.density(p_.eos.pressure(p_.rho0) + p_.rho0 * gmag * depth);
     }
     return p_.rho0;
+  }
+
+  // The Taylor-Green pressure -rho U^2 (cos 2kx + cos 2ky) / 4 (k = 2 pi / L), where pressure is
+  // a field of its own (EDAC); with an equation of state it follows from the density instead.
+  void set_taylor_green_pressure() {
+    if constexpr (D == 2) {
+      const double L = p_.hi[0] - p_.lo[0], k = 2.0 * std::numbers::pi / L, U = p_.tg_amplitude;
+      for (std::size_t i = 0; i < ps_.size(); ++i)
+        if (kind_[i] == 0)
+          p_field_[i] = p_.eos.pressure(p_.rho0) - p_.rho0 * U * U *
+                        (std::cos(2 * k * (x_[0][i] - p_.lo[0])) + std::cos(2 * k * (x_[1][i] - p_.lo[1]))) / 4.0;
+    }
   }
 
   void wrap_periodic() {
