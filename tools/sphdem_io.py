@@ -6,13 +6,64 @@ import h5py
 import numpy as np
 
 
+def run_folder(folder):
+    """`folder` if it is an existing directory; otherwise exit with a message naming it."""
+    if not os.path.exists(folder):
+        raise SystemExit(f"error: run folder '{folder}' does not exist")
+    if not os.path.isdir(folder):
+        raise SystemExit(f"error: run folder '{folder}' is not a directory")
+    return folder
+
+
 def snapshots(folder, name=None):
-    """Sorted snapshot files of a run folder."""
+    """Sorted fluid snapshot files of a run folder (bead snapshots `beads_*.h5` excluded)."""
+    run_folder(folder)
     pat = f"{name}_*.h5" if name else "*_*.h5"
-    files = sorted(f for f in glob.glob(os.path.join(folder, pat)) if not f.endswith(".tmp"))
+    files = sorted(f for f in glob.glob(os.path.join(folder, pat))
+                   if name or not os.path.basename(f).startswith("beads_"))
     if not files:
-        raise SystemExit(f"error: no snapshots ({pat}) in '{folder}'")
+        raise SystemExit(f"error: no snapshots ({pat}) in run folder '{folder}' "
+                         "(is it the --out folder of a finished or running sph/sphdem-coupler run?)")
     return files
+
+
+def snapshot_time(path):
+    """The `time` attribute [s] of a snapshot file."""
+    with h5py.File(path, "r") as f:
+        return float(f.attrs["time"])
+
+
+def nearest_snapshots(files, times):
+    """For each requested time, the snapshot file whose time is nearest, and that time."""
+    ts = np.array([snapshot_time(f) for f in files])
+    out = []
+    for t in times:
+        k = int(np.argmin(np.abs(ts - t)))
+        out.append((files[k], float(ts[k])))
+    return out
+
+
+def load_beads(folder, step):
+    """Dict of the bead fields of `beads_<step>.h5` (plus 'time'), or None when there is none."""
+    p = os.path.join(folder, f"beads_{int(step):08d}.h5")
+    if not os.path.exists(p):
+        return None
+    with h5py.File(p, "r") as f:
+        d = {k: f["beads"][k][()] for k in f["beads"].keys()}
+        d["time"] = float(f.attrs["time"])
+        d["slab_thickness"] = float(f.attrs["slab_thickness"]) if "slab_thickness" in f.attrs else None
+    return d
+
+
+def read_timeseries(path):
+    """A coupled run's `timeseries.csv` as a dict of numpy columns (header after '#' lines)."""
+    with open(path) as f:
+        lines = [l for l in f if l.strip() and not l.startswith("#")]
+    if len(lines) < 2:
+        raise SystemExit(f"error: '{path}' has no data rows")
+    head = lines[0].strip().split(",")
+    data = np.array([[float(v) for v in l.strip().split(",")] for l in lines[1:]])
+    return {h: data[:, k] for k, h in enumerate(head)}
 
 
 def load(path, group="fluid"):
@@ -59,3 +110,22 @@ def read_reference(path):
             except ValueError:
                 cols[h].append(np.nan)
     return {h: np.array(v) for h, v in cols.items()}
+
+
+def save_png(fig, path, dpi=110):
+    """Save a matplotlib figure as a compact PNG (256-colour palette when Pillow is available:
+    particle plots with thousands of antialiased dots shrink several-fold)."""
+    import io as _io
+    try:
+        from PIL import Image
+    except ImportError:
+        fig.savefig(path, dpi=dpi)
+        return path
+    buf = _io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format="png")
+    buf.seek(0)
+    from PIL import features
+    method = Image.Quantize.LIBIMAGEQUANT if features.check_feature("libimagequant") else Image.Quantize.FASTOCTREE
+    img = Image.open(buf).convert("RGB").quantize(colors=256, method=method)
+    img.save(path, format="PNG", optimize=True)
+    return path
