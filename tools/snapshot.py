@@ -18,6 +18,7 @@ import glob
 import os
 import re
 import sys
+import textwrap
 
 import numpy as np
 
@@ -220,8 +221,8 @@ def main(argv=None):
     vals = np.concatenate([p["cf"] for p in panels])
     vmin = a.vmin if a.vmin is not None else (0.0 if a.field == "speed" else float(vals.min()))
     vmax = a.vmax if a.vmax is not None else float(vals.max())
-    if vmax <= vmin:
-        vmax = vmin + (abs(vmin) * 1e-6 or 1e-12)
+    if vmax <= vmin:  # e.g. everything at rest at t = 0
+        vmax = vmin + (abs(vmin) * 1e-3 or (0.01 if a.field in ("speed", "vx", "vy", "vz") else 1.0))
     vs, vunit = value_unit(a.field, max(abs(vmin), abs(vmax)), panels[0]["unit"])
     for p in panels:
         p["cf"] = p["cf"] * vs
@@ -263,7 +264,8 @@ def main(argv=None):
     if first["dim"] == 3:
         i, j, k = first["axes"]
         legend += f"; slice {AXES[k]} = {first['slice'] * lscale:.3g} {lunit}"
-    fig.suptitle(a.title if a.title is not None else f"{name}: {legend}", fontsize=10)
+    title = a.title if a.title is not None else f"{name}: {legend}"
+    fig.suptitle(textwrap.fill(title, max(30, int(fig.get_figwidth() * 11))), fontsize=10)
     png = a.png or os.path.join(a.run_dir, "snapshot.png")
     io.save_png(fig, png, a.dpi)
     print(png)

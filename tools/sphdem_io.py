@@ -127,5 +127,5 @@ def save_png(fig, path, dpi=110):
     from PIL import features
     method = Image.Quantize.LIBIMAGEQUANT if features.check_feature("libimagequant") else Image.Quantize.FASTOCTREE
     img = Image.open(buf).convert("RGB").quantize(colors=256, method=method)
-    img.save(path, format="PNG", optimize=True)
+    img.save(path, format="PNG", optimize=True, dpi=(dpi, dpi))
     return path
