@@ -5,3 +5,9 @@ sphdem_add_gtest(coupled_integration_test LABEL integration TIMEOUT 120
 target_compile_definitions(coupled_integration_test PRIVATE
   SPHDEM_COUPLER_EXE="$<TARGET_FILE:sphdem-coupler>")
 add_dependencies(coupled_integration_test sphdem-coupler)
+# The fluid and bead XDMF indexes of a short coupled run (real YADE, ~5 s) match their HDF5
+# snapshots (paths, shapes, types, times, units); no bead snapshot at t = 0.
+add_test(NAME coupled_xdmf_matches_hdf5
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/unit/check_xdmf.py $<TARGET_FILE:sphdem-coupler>
+          ${PROJECT_SOURCE_DIR}/cases/cavity_beads/cavity_beads.toml cavity_beads.xdmf=6 beads.xdmf=5)
+set_tests_properties(coupled_xdmf_matches_hdf5 PROPERTIES LABELS integration TIMEOUT 120)
