@@ -54,7 +54,9 @@ def analyse(run_dir, lid=0.01, length=0.01, re=100, snapshot=None):
     vel = np.vstack([snap["velocity"][:, :2], wall["velocity"][:, :2]])
     vol = np.concatenate([snap["mass"] / snap["density"], wall["mass"] / wall["density"]])
     dx = np.sqrt(np.median(vol))
-    h = dx  # cases/cavity uses h = dx with the quintic kernel
+    # Sampling kernel width one spacing, whatever h the run used (1.2 dx by default since
+    # 2026-12-14): all figures of docs/validation-sph.md are measured with this same sampling.
+    h = dx
     ru = io.read_reference(os.path.join(REF, f"ghia_u_re{re}.csv"))
     rv = io.read_reference(os.path.join(REF, f"ghia_v_re{re}.csv"))
     iu = (ru["y"] > 0) & (ru["y"] < 1)

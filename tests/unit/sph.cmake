@@ -38,3 +38,16 @@ if(SPHDEM_SCRIPT_PROGRAM)
             ${PROJECT_SOURCE_DIR}/cases/cavity/cavity.toml ${CMAKE_CURRENT_BINARY_DIR}/progress_test)
   set_tests_properties(sph_progress_lines PROPERTIES LABELS unit TIMEOUT 120)
 endif()
+# The plotting tools (tools/*.py) write PNGs from a tiny run and name a missing or empty run folder.
+add_test(NAME sph_plot_tools
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/check_plot_tools.py $<TARGET_FILE:sph>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(sph_plot_tools PROPERTIES LABELS unit TIMEOUT 120)
+# ParaView opens a run's XDMF index with each of its XDMF readers, at every time step, and reads
+# the HDF5 snapshots' times, points and arrays (only with pvpython, see tests/CMakeLists.txt).
+if(SPHDEM_PVPYTHON)
+  add_test(NAME sph_xdmf_opens_in_paraview
+    COMMAND ${SPHDEM_PVPYTHON} ${CMAKE_CURRENT_LIST_DIR}/open_in_paraview.py --reader all
+            --run $<TARGET_FILE:sph> ${PROJECT_SOURCE_DIR}/cases/cavity/cavity.toml)
+  set_tests_properties(sph_xdmf_opens_in_paraview PROPERTIES LABELS unit TIMEOUT 120)
+endif()
