@@ -16,6 +16,15 @@ function(sphdem_add_gtest name)
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# ParaView's Python (Debian: python3-paraview) for the tests that open runs in ParaView; they
+# are left out without it.
+find_program(SPHDEM_PVPYTHON pvpython)
+if(SPHDEM_PVPYTHON)
+  message(STATUS "sphdem: ParaView tests use ${SPHDEM_PVPYTHON}")
+else()
+  message(STATUS "sphdem: pvpython not found (python3-paraview): the ParaView tests are left out")
+endif()
+
 # Each area keeps its own list so that modules can grow independently.
 file(GLOB _areas ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cmake)
 list(SORT _areas)
