@@ -26,11 +26,23 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 
+# Install layout (docs/install.md): the programs in bin/; the DEM bridge package, the example
+# YADE scripts, the cases, the docs and the README under share/sphdem/ in the source tree's
+# arrangement, so that the links between READMEs, docs and figures keep working. The coupler
+# finds the bridge relative to its own folder, so an install can be moved as a whole.
+set(SPHDEM_INSTALL_BINDIR bin)
+set(SPHDEM_INSTALL_DATADIR share/sphdem)
+set(SPHDEM_INSTALL_PYTHONDIR ${SPHDEM_INSTALL_DATADIR}/python)
+
 add_subdirectory(sph_engine)
 if(SPHDEM_WITH_COUPLER)
   add_subdirectory(dem_bridge)
   add_subdirectory(coupler)
 endif()
+
+install(DIRECTORY cases docs DESTINATION ${SPHDEM_INSTALL_DATADIR}
+        PATTERN "__pycache__" EXCLUDE)
+install(FILES README.md DESTINATION ${SPHDEM_INSTALL_DATADIR})
 
 if(SPHDEM_BUILD_TESTS)
   enable_testing()

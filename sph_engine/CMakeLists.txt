@@ -58,4 +58,4 @@ message(STATUS "sphdem: SPH pair loops built for ${SPHDEM_ISA}")
 
 add_executable(sph app/sph_main.cpp)
 target_link_libraries(sph PRIVATE sphdem_sph CLI11::CLI11)
-install(TARGETS sph sphdem_sph RUNTIME DESTINATION bin ARCHIVE DESTINATION lib)
+install(TARGETS sph sphdem_sph RUNTIME DESTINATION ${SPHDEM_INSTALL_BINDIR} ARCHIVE DESTINATION lib)

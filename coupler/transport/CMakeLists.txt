@@ -13,6 +13,10 @@ add_library(sphdem_transport
 add_library(sphdem::transport ALIAS sphdem_transport)
 target_include_directories(sphdem_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sphdem_transport PUBLIC sphdem_protocol PRIVATE cppzmq)
-# The bridge package is found here unless DemProcessOptions::bridge_dir says otherwise.
+# Unless DemProcessOptions::bridge_dir says otherwise, the bridge package is the installed one
+# (the install layout's python folder relative to the program's bin folder) when the program
+# runs from an install, else the source tree's.
+file(RELATIVE_PATH _bridge_rel /prefix/${SPHDEM_INSTALL_BINDIR} /prefix/${SPHDEM_INSTALL_PYTHONDIR})
 target_compile_definitions(sphdem_transport PRIVATE
-  SPHDEM_BRIDGE_DIR="${PROJECT_SOURCE_DIR}/dem_bridge")
+  SPHDEM_BRIDGE_DIR="${PROJECT_SOURCE_DIR}/dem_bridge"
+  SPHDEM_BRIDGE_REL_DIR="${_bridge_rel}")

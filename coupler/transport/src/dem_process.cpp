@@ -67,6 +67,19 @@ std::string resolve_exe(const std::string& name) {
   return name;
 }
 
+// The folder holding sphdem_bridge/: the installed package beside the running program
+// (<exe dir>/SPHDEM_BRIDGE_REL_DIR, e.g. <prefix>/bin/../share/sphdem/python) when it is there,
+// else the source tree's (programs and tests run from the build tree).
+fs::path default_bridge_dir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path d = (exe.parent_path() / SPHDEM_BRIDGE_REL_DIR).lexically_normal();
+    if (fs::is_regular_file(d / "sphdem_bridge" / "__init__.py", ec)) return d;
+  }
+  return SPHDEM_BRIDGE_DIR;
+}
+
 const char* signal_name(int sig) {
   const char* s = sigabbrev_np(sig);
   return s ? s : "?";
@@ -80,7 +93,7 @@ DemProcess::DemProcess(DemProcessOptions opts) : opts_(std::move(opts)) {
     fail(Cause::missing_script, "DEM script not found: '" + opts_.script.string() + "'");
   if (!(opts_.dt_couple_s > 0))
     throw std::invalid_argument("DemProcessOptions::dt_couple_s must be > 0");
-  if (opts_.bridge_dir.empty()) opts_.bridge_dir = SPHDEM_BRIDGE_DIR;
+  if (opts_.bridge_dir.empty()) opts_.bridge_dir = default_bridge_dir();
   std::error_code ec;
   fs::create_directories(opts_.output_dir, ec);
   if (ec) throw std::runtime_error("cannot create output dir " + opts_.output_dir.string() + ": " + ec.message());

@@ -29,7 +29,8 @@ struct DemProcessOptions {
   std::vector<std::string> script_args;   // appended to `python3 SCRIPT`
   std::filesystem::path output_dir = "."; // log file dem_bridge.log goes here (created)
   std::string python;                     // empty: $SPHDEM_PYTHON, else /usr/bin/python3, else python3
-  std::filesystem::path bridge_dir;       // folder holding sphdem_bridge/; empty: source tree's
+  std::filesystem::path bridge_dir;       // folder holding sphdem_bridge/; empty: the installed
+                                          // one beside the program, else the source tree's
   std::map<std::string, std::string> env; // extra environment for the child
   ExchangeMode mode = ExchangeMode::shm;
 
