@@ -39,8 +39,10 @@ RunSummary run(Simulation& sim, const RunOptions& opt, std::ostream& log) {
                     std::to_string(sim.fluid_count()) + " fluid + " + std::to_string(sim.wall_count()) +
                         " wall particles",
                     ProgressOptions{opt.quiet, opt.terminal, p.log_interval});
+  double last_snapshot = -1;
   auto snapshot = [&] {
     if (!out) return;
+    last_snapshot = sim.time();
     const std::string path = out->write(sim.particles(), sim.time(), sim.step_count());
     ++s.snapshots;
     if (opt.verbose && !opt.quiet) {
@@ -68,6 +70,8 @@ RunSummary run(Simulation& sim, const RunOptions& opt, std::ostream& log) {
     });
   }
   progress.clear();
+  // The end state is always written, also when the end time is not on the snapshot grid.
+  if (out && std::abs(sim.time() - last_snapshot) > eps) snapshot();
   s.steps = sim.step_count();
   s.time = sim.time();
   s.wall_seconds = elapsed();
