@@ -97,7 +97,7 @@ void BeadWriter::write_xdmf() const {
       o << " <Grid Name=\"beads\" GridType=\"Uniform\">\n  <Time Value=\"" << e.time << "\"/>\n"
         << "  <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << e.n << "\"/>\n"
         << "  <Geometry GeometryType=\"XYZ\">" << item("position", true) << "</Geometry>\n";
-      for (auto [name, vec] : {std::pair{"velocity", true}, {"fluid_force", true}, {"radius", false},
+      for (auto [name, vec] : {std::pair{"velocity", true}, {"fluid_force", true}, {"radius", false}, {"mass", false},
                                {"fluid_fraction", false}})
         o << "  <Attribute Name=\"" << name << "\" AttributeType=\"" << (vec ? "Vector" : "Scalar")
           << "\" Center=\"Node\">" << item(name, vec) << "</Attribute>\n";
