@@ -1,0 +1,146 @@
+#!/usr/bin/python3
+"""Run time against error: resolution and scheme sweeps of the cavity (Re = 100) and the
+Taylor-Green vortex (Re = 100), with PySPH's cavity in the same run.
+
+Each run is single-threaded; its CPU time is the child's user + system time. Cavity errors are the
+RMS of u and v against the `*_fd_richardson` columns (the last second averaged,
+tools/cavity_profiles.py); Taylor-Green errors are the worst relative kinetic-energy error over
+the snapshots (tools/taylor_green.py). A run that blows up is kept as a row with its message.
+Writes a CSV and a PNG (error against CPU time, log-log) and prints the observed order of
+convergence of each series (least-squares slope of log error against log N).
+
+Usage: benchmarks/sweep_accuracy.py [--nx 20 30 40 50 70 100] [--schemes tvf_edac tvf_eos]
+                                    [--pysph-nx 25 50 100] [--tg-nx 25 50 100] [--end 10]
+                                    [--csv FILE] [--png FILE]
+"""
+import argparse
+import csv
+import math
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+sys.path.insert(0, HERE)
+import cavity_profiles  # noqa: E402
+import taylor_green  # noqa: E402
+from compare_cavity_peers import run_pysph  # noqa: E402
+
+SCHEMES = {  # name -> case overrides (cases/cavity/cavity.toml is TVF + EDAC)
+    "tvf_edac": [],
+    "tvf_eos": ["sph.pressure=\"eos\""],
+    "tvf_edac_h1": ["sph.h_over_dx=1.0"],
+}
+
+
+def cpu_children():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def run_sph(sph, case, sets, out, end):
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    args = [sph, "run", case, "--out", out, "--end", str(end), "-q"]
+    for s in sets:
+        args += ["--set", s]
+    c0 = cpu_children()
+    p = subprocess.run(args, env=env, capture_output=True, text=True)
+    return cpu_children() - c0, p.returncode, p.stderr.strip()
+
+
+def slope(ns, errs):
+    pts = [(math.log(n), math.log(e)) for n, e in zip(ns, errs) if e and e > 0 and math.isfinite(e)]
+    if len(pts) < 2:
+        return float("nan")
+    mx = sum(p[0] for p in pts) / len(pts)
+    my = sum(p[1] for p in pts) / len(pts)
+    return -sum((x - mx) * (y - my) for x, y in pts) / sum((x - mx) ** 2 for x, _ in pts)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--nx", type=int, nargs="+", default=[20, 30, 40, 50, 70, 100])
+    ap.add_argument("--schemes", nargs="+", default=list(SCHEMES), choices=list(SCHEMES))
+    ap.add_argument("--pysph-nx", type=int, nargs="*", default=[25, 50, 100])
+    ap.add_argument("--tg-nx", type=int, nargs="*", default=[25, 50, 100])
+    ap.add_argument("--end", type=float, default=10.0, help="cavity end time [s]")
+    ap.add_argument("--sph", default=os.path.join(ROOT, "build", "sph_engine", "sph"))
+    ap.add_argument("--csv", default=os.path.join(HERE, "results", "sweep_accuracy.csv"))
+    ap.add_argument("--png", default=os.path.join(HERE, "results", "sweep_accuracy.png"))
+    a = ap.parse_args()
+    if not os.access(a.sph, os.X_OK):
+        raise SystemExit(f"sweep_accuracy.py: error: no sph program at '{a.sph}' (build first or pass --sph)")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for scheme in a.schemes:
+            for n in a.nx:
+                out = os.path.join(tmp, f"cav_{scheme}_{n}")
+                sets = [f"sph.spacing={0.01 / n!r}", f"output.start={max(a.end - 1.0, 0.0)!r}"] + SCHEMES[scheme]
+                cpu, rc, err = run_sph(a.sph, os.path.join(ROOT, "cases/cavity/cavity.toml"), sets, out, a.end)
+                row = dict(case="cavity", code="sphdem", scheme=scheme, nx=n, cpu_s=cpu, error=float("nan"),
+                           error_u=float("nan"), error_v=float("nan"), note="")
+                if rc == 0:
+                    r = cavity_profiles.analyse_window(out, 1.0)
+                    row.update(error_u=r["rms_u"], error_v=r["rms_v"], error=math.hypot(r["rms_u"], r["rms_v"]) / math.sqrt(2))
+                else:
+                    row["note"] = err.splitlines()[-1] if err else f"exit {rc}"
+                rows.append(row)
+                print(f"cavity {scheme} N = {n}: {cpu:.1f} s CPU, RMS {row['error_u']:.4f} / {row['error_v']:.4f} {row['note']}", flush=True)
+        for n in a.pysph_nx:
+            p = run_pysph(n, tmp)
+            rows.append(dict(case="cavity", code="pysph", scheme="pysph_tvf", nx=n, cpu_s=p["cpu_s"],
+                             error_u=p["rms_u"], error_v=p["rms_v"], error=math.hypot(p["rms_u"], p["rms_v"]) / math.sqrt(2), note=""))
+            print(f"cavity PySPH N = {n}: {p['cpu_s']:.1f} s CPU, RMS {p['rms_u']:.4f} / {p['rms_v']:.4f}", flush=True)
+        for n in a.tg_nx:
+            out = os.path.join(tmp, f"tg_{n}")
+            cpu, rc, err = run_sph(a.sph, os.path.join(ROOT, "cases/taylor_green/taylor_green.toml"),
+                                   [f"sph.spacing={1.0 / n!r}"], out, 2.0)
+            row = dict(case="taylor_green", code="sphdem", scheme="tvf_edac", nx=n, cpu_s=cpu, error=float("nan"),
+                       error_u=float("nan"), error_v=float("nan"), note="")
+            if rc == 0:
+                r = taylor_green.analyse(out)
+                row["error"] = float(max(abs(r["ke"] / r["ke_exact"] - 1)))
+            else:
+                row["note"] = err.splitlines()[-1] if err else f"exit {rc}"
+            rows.append(row)
+            print(f"taylor_green N = {n}: {cpu:.1f} s CPU, worst KE error {row['error']:.4f} {row['note']}", flush=True)
+    os.makedirs(os.path.dirname(a.csv), exist_ok=True)
+    with open(a.csv, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+    series = {}
+    for r in rows:
+        series.setdefault((r["case"], r["scheme"]), []).append(r)
+    print("observed order of convergence (error ~ N^-p):")
+    for (c, s), rs in series.items():
+        print(f"  {c} {s}: p = {slope([r['nx'] for r in rs], [r['error'] for r in rs]):.2f} over N = {[r['nx'] for r in rs]}")
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4), dpi=110)
+    for (c, s), rs in series.items():
+        ax = axs[0] if c == "cavity" else axs[1]
+        ok = [r for r in rs if math.isfinite(r["error"])]
+        ax.loglog([r["cpu_s"] for r in ok], [r["error"] for r in ok], "s--" if s.startswith("pysph") else "o-", label=s)
+        for r in ok:
+            ax.annotate(str(r["nx"]), (r["cpu_s"], r["error"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    axs[0].set_title("lid-driven cavity, Re = 100, t = %g s" % a.end)
+    axs[0].set_ylabel("RMS centreline error / U (u and v combined)")
+    axs[1].set_title("Taylor-Green vortex, Re = 100, t = 2 s")
+    axs[1].set_ylabel("worst relative kinetic-energy error")
+    for ax in axs:
+        ax.set_xlabel("CPU time, one thread [s]")
+        ax.legend(fontsize=8)
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(a.png)
+    print(f"table: {a.csv}\nfigure: {a.png}")
+
+
+if __name__ == "__main__":
+    main()
