@@ -1,6 +1,8 @@
 """Reading sphdem HDF5 snapshots (layout in docs/output-format.md) and SPH interpolation."""
 import glob
 import os
+import re
+import sys
 
 import h5py
 import numpy as np
@@ -15,12 +17,45 @@ def run_folder(folder):
     return folder
 
 
+_NOTED = set()  # folders whose unindexed snapshots were already reported
+
+
+def indexed_snapshots(folder, name=None):
+    """The fluid snapshot files named by the run's XDMF index, in its (time) order, or None when
+    the folder has no single fluid index. The index lists only the files of the run that wrote
+    it, so snapshots left in the folder by an earlier run are not mixed in."""
+    idx = [f for f in glob.glob(os.path.join(folder, "*.xdmf")) if os.path.basename(f) != "beads.xdmf"]
+    if name:
+        idx = [f for f in idx if os.path.basename(f) == f"{name}.xdmf"]
+    if len(idx) != 1:
+        return None
+    with open(idx[0]) as f:
+        names = re.findall(r">\s*([^<>:\s]+\.h5):/", f.read())
+    seen, files = set(), []
+    for n in names:
+        if n not in seen:
+            seen.add(n)
+            p = os.path.join(folder, n)
+            if os.path.exists(p):
+                files.append(p)
+    return files or None
+
+
 def snapshots(folder, name=None):
-    """Sorted fluid snapshot files of a run folder (bead snapshots `beads_*.h5` excluded)."""
+    """Fluid snapshot files of a run folder in time order: those of its XDMF index when there is
+    one, else every `<name>_<step>.h5` (bead snapshots `beads_*.h5` excluded)."""
     run_folder(folder)
     pat = f"{name}_*.h5" if name else "*_*.h5"
     files = sorted(f for f in glob.glob(os.path.join(folder, pat))
                    if name or not os.path.basename(f).startswith("beads_"))
+    indexed = indexed_snapshots(folder, name)
+    if indexed:
+        extra = len(set(files) - set(indexed))
+        if extra and folder not in _NOTED:
+            _NOTED.add(folder)
+            print(f"note: {extra} snapshot file(s) in '{folder}' are not in its XDMF index "
+                  "(left by an earlier run?) and are ignored", file=sys.stderr)
+        files = indexed
     if not files:
         raise SystemExit(f"error: no snapshots ({pat}) in run folder '{folder}' "
                          "(is it the --out folder of a finished or running sph/sphdem-coupler run?)")
