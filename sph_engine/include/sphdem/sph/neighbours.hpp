@@ -59,6 +59,15 @@ class CellList {
       }
     }
   }
+  // The same for kLanes displacements at once (the pair loops and the list build).
+  void wrap_dx(simd::Vec* dx) const {
+    for (int d = 0; d < D; ++d) {
+      if (box_.periodic[d]) {
+        const double L = box_.hi[d] - box_.lo[d];
+        dx[d] = dx[d] - simd::Vec::all(L) * round_nearest(dx[d] * simd::Vec::all(1.0 / L));
+      }
+    }
+  }
   bool any_periodic() const {
     for (int d = 0; d < D; ++d) if (box_.periodic[d]) return true;
     return false;
@@ -169,15 +178,11 @@ class CellList {
           q = q2;
           for (std::size_t s = a; s < b; s += simd::kLanes) {
             const std::uint32_t* jj = order32_.data() + s;
+            Vec dx[D];
+            for (int d = 0; d < D; ++d) dx[d] = xi[d] - Vec::gather(x[d], jj);
+            wrap_dx(dx);
             Vec r2 = Vec::zero();
-            for (int d = 0; d < D; ++d) {
-              Vec dx = xi[d] - Vec::gather(x[d], jj);
-              if (box_.periodic[d]) {
-                const Vec L = Vec::all(box_.hi[d] - box_.lo[d]);
-                dx = dx - L * round_nearest(dx / L);
-              }
-              r2 = fma(dx, dx, r2);
-            }
+            for (int d = 0; d < D; ++d) r2 = fma(dx[d], dx[d], r2);
             const int valid = static_cast<int>(std::min<std::size_t>(simd::kLanes, b - s));
             const unsigned hit = simd::bits((r2 < rc2v) & simd::first_lanes(valid));
             for (int l = 0; l < valid; ++l) {

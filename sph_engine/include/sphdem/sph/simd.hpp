@@ -22,6 +22,20 @@
 
 namespace sphdem::sph::simd {
 
+#if defined(SPHDEM_SIMD_AVX512) || defined(SPHDEM_SIMD_AVX2)
+// 4 records of 4 consecutive doubles, transposed into 4 vectors of one field each.
+inline void transpose4(const double* const p[4], __m256d* c) {
+  const __m256d r0 = _mm256_loadu_pd(p[0]), r1 = _mm256_loadu_pd(p[1]);
+  const __m256d r2 = _mm256_loadu_pd(p[2]), r3 = _mm256_loadu_pd(p[3]);
+  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
+  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+  c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+  c[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+  c[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+  c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+}
+#endif
+
 #ifdef SPHDEM_SIMD_AVX512
 constexpr int kLanes = 8;
 struct Vec {
@@ -71,16 +85,6 @@ inline Vec recip(Vec a) {
   Vec y = _mm512_rcp14_pd(a.v);
   for (int it = 0; it < 2; ++it) y = y * _mm512_fnmadd_pd(a.v, y.v, _mm512_set1_pd(2.0));
   return y;
-}
-inline void transpose4(const double* const p[4], __m256d* c) {
-  const __m256d r0 = _mm256_loadu_pd(p[0]), r1 = _mm256_loadu_pd(p[1]);
-  const __m256d r2 = _mm256_loadu_pd(p[2]), r3 = _mm256_loadu_pd(p[3]);
-  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
-  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
-  c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
-  c[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
-  c[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
-  c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
 }
 inline void load_transposed(const double* const p[kLanes], Vec* c) {
   __m256d lo[4], hi[4];
@@ -150,14 +154,9 @@ inline Vec recip(Vec a) {
 // Four consecutive doubles at p[l] for each lane l, transposed: c[f] holds field f of the
 // records.
 inline void load_transposed(const double* const p[kLanes], Vec* c) {
-  const __m256d r0 = _mm256_loadu_pd(p[0]), r1 = _mm256_loadu_pd(p[1]);
-  const __m256d r2 = _mm256_loadu_pd(p[2]), r3 = _mm256_loadu_pd(p[3]);
-  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
-  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
-  c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
-  c[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
-  c[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
-  c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+  __m256d t[4];
+  transpose4(p, t);
+  for (int f = 0; f < 4; ++f) c[f] = t[f];
 }
 #else
 constexpr int kLanes = 4;

@@ -532,7 +532,7 @@ class Solver final : public Simulation {
           const std::uint32_t* j = list + k;
           Vec dx[D];
           for (int d = 0; d < D; ++d) dx[d] = xi[d] - Vec::gather(x[d], j);
-          if constexpr (Periodic) wrap4(dx);
+          if constexpr (Periodic) cells_.wrap_dx(dx);
           Vec r2 = dx[0] * dx[0];
           for (int d = 1; d < D; ++d) r2 = fma(dx[d], dx[d], r2);
           Vec w, f;
@@ -546,15 +546,6 @@ class Solver final : public Simulation {
         }
         if (fused) rho_new[i] = m_[i] * (w0 + wsum.sum());
       }
-    }
-  }
-
-  // Minimum image of four displacements along the periodic axes.
-  void wrap4(simd::Vec* dx) const {
-    for (int d = 0; d < D; ++d) {
-      if (!p_.periodic[d]) continue;
-      const double L = p_.hi[d] - p_.lo[d];
-      dx[d] = dx[d] - simd::Vec::all(L) * round_nearest(dx[d] * simd::Vec::all(1.0 / L));
     }
   }
 
@@ -641,10 +632,9 @@ class Solver final : public Simulation {
     const std::size_t n = ps_.size();
     const double h = p_.h, c2 = p_.c0 * p_.c0;
     const double nue = p_.edac_alpha * h * p_.c0 / 8.0, ramp = wall_factor();
-    // Per-particle volumes and divergence velocities (fluid: advection velocity; walls: their
-    // own velocity), so the pair loop is branch-free. The padding entries (j = i) and entries
-    // beyond the support add exact zeros (F = 0).
-    // Neighbour records: position, divergence velocity, volume, pressure.
+    // Neighbour records: position, divergence velocity (fluid: advection velocity; walls: their
+    // own velocity, so the pair loop is branch-free), volume, pressure. The padding entries
+    // (j = i) and entries beyond the support add exact zeros (F = 0).
     auto& pk = edac_pack_;
     pk.resize(n);
 #pragma omp parallel for schedule(static)
@@ -674,7 +664,7 @@ class Solver final : public Simulation {
         pk.load(list + k, q);
         Vec dx[D];
         for (int d = 0; d < D; ++d) dx[d] = xi[d] - q[d];
-        if constexpr (Periodic) wrap4(dx);
+        if constexpr (Periodic) cells_.wrap_dx(dx);
         Vec vdotx = (ui[0] - q[D]) * dx[0];
         for (int d = 1; d < D; ++d) vdotx = fma(ui[d] - q[D + d], dx[d], vdotx);
         const Vec Vj = q[2 * D], F = Vec::load(pf + k);
@@ -838,7 +828,7 @@ class Solver final : public Simulation {
         pk.load(list + k, q);
         Vec dx[D];
         for (int d = 0; d < D; ++d) dx[d] = xi[d] - q[d];
-        if constexpr (Periodic) wrap4(dx);
+        if constexpr (Periodic) cells_.wrap_dx(dx);
         const Vec rhoj = q[3 * D], Vj = q[3 * D + 1];
         const Vec vvF = fma(Vj, Vj, Vi2) * Vec::load(pf + k);
         const Vec inv = recip(rhoi + rhoj);
@@ -960,7 +950,7 @@ class Solver final : public Simulation {
   double *rho_ = nullptr, *p_field_ = nullptr, *m_ = nullptr, *m0_ = nullptr, *frac_ = nullptr,
          *drho_ = nullptr, *dp_ = nullptr, *kindf_ = nullptr;
   std::vector<unsigned char> kind_;
-  std::vector<double> rho_new_, pw_, pf_, vol_;
+  std::vector<double> rho_new_, pw_, pf_;
   simd::Packed<3 * D + 3> tvf_pack_;  // neighbour records of the TVF momentum loop
   simd::Packed<2 * D + 2> edac_pack_;  // and of the EDAC pressure-rate loop
   std::array<std::vector<double>, D> x_built_;
