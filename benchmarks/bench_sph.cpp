@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -53,6 +54,11 @@ void run_steps(benchmark::State& state, std::unique_ptr<Simulation> sim) {
   state.counters["fluid_p_steps/s"] =
       benchmark::Counter(static_cast<double>(sim->fluid_count()) * steps, benchmark::Counter::kIsRate);
   state.counters["pairs/particle"] = sim->stats().pairs_per_step / n;
+  // Share of the step in the neighbour-list builds (binning, reordering, list), over the whole
+  // run including the settling steps (issue 5: at most 15 %).
+  const auto& st = sim->stats();
+  state.counters["list_share"] = st.neighbour_seconds / std::max(st.wall_seconds, 1e-30);
+  state.counters["builds/step"] = static_cast<double>(st.list_builds) / static_cast<double>(sim->step_count());
   // ns per list entry over the whole step (all loops), a conservative per-pair figure.
   state.counters["ns/pair"] = benchmark::Counter(sim->stats().pairs_per_step * steps * 1e-9,
                                                  benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
@@ -74,7 +80,7 @@ void BM_Box3D(benchmark::State& state) {
 }
 }  // namespace
 
-BENCHMARK(BM_Cavity2D)->ArgsProduct({{1, 2}, {40, 100}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Cavity2D)->ArgsProduct({{1, 2}, {40, 100, 316}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_CavityEdac2D)->ArgsProduct({{1, 2}, {100}})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Box3D)->ArgsProduct({{1, 2}, {30}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Box3D)->ArgsProduct({{1, 2}, {30, 47}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -290,6 +290,8 @@ std::uintmax_t write_checkpoint(const std::string& path, const ParticleSet& ps, 
       attr_double(g, "stats_time", s.stats.time);
       attr_double(g, "stats_wall_seconds", s.stats.wall_seconds);
       attr_double(g, "stats_neighbour_seconds", s.stats.neighbour_seconds);
+      attr_double(g, "stats_integrate_seconds", s.stats.integrate_seconds);
+      attr_double(g, "stats_kernel_seconds", s.stats.kernel_seconds);
       attr_double(g, "stats_density_seconds", s.stats.density_seconds);
       attr_double(g, "stats_force_seconds", s.stats.force_seconds);
       attr_double(g, "stats_pairs_per_step", s.stats.pairs_per_step);
@@ -387,6 +389,9 @@ RunnerState restore_checkpoint(const std::string& path, Simulation& sim, const C
   s.stats.time = attr_d(sg, "stats_time", sw);
   s.stats.wall_seconds = attr_d(sg, "stats_wall_seconds", sw);
   s.stats.neighbour_seconds = attr_d(sg, "stats_neighbour_seconds", sw);
+  // Timing diagnostics added after format 1 was first written: optional.
+  if (H5Aexists(sg, "stats_integrate_seconds") > 0) s.stats.integrate_seconds = attr_d(sg, "stats_integrate_seconds", sw);
+  if (H5Aexists(sg, "stats_kernel_seconds") > 0) s.stats.kernel_seconds = attr_d(sg, "stats_kernel_seconds", sw);
   s.stats.density_seconds = attr_d(sg, "stats_density_seconds", sw);
   s.stats.force_seconds = attr_d(sg, "stats_force_seconds", sw);
   s.stats.pairs_per_step = attr_d(sg, "stats_pairs_per_step", sw);

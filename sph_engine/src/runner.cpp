@@ -268,7 +268,8 @@ RunSummary run(Simulation& sim, const RunOptions& opt, std::ostream& log) {
         << (first_step > 0 ? " (" + std::to_string(s.steps - first_step) + " after the restart)" : std::string())
         << " to t = " << s.time << " s in " << std::setprecision(3)
         << s.wall_seconds << " s wall (" << std::setprecision(3) << s.particle_steps_per_second / 1e6
-        << " M particle-steps/s; neighbours " << st.neighbour_seconds << " s, density+walls "
+        << " M particle-steps/s; integrate " << st.integrate_seconds << " s, neighbour lists "
+        << st.neighbour_seconds << " s, pair kernels " << st.kernel_seconds << " s, density+walls "
         << st.density_seconds << " s, forces " << st.force_seconds << " s), " << s.snapshots
         << " snapshot(s)" << (out ? " in " + s.out_dir : std::string()) << "\n"
         << std::defaultfloat;

@@ -22,6 +22,17 @@
 
 namespace sphdem::sph::simd {
 
+// Storage type of the per-pair kernel gradient F = W'(r)/r that the momentum, pressure-rate
+// and continuity loops share. Single precision by default: its relative rounding (6e-8) is four
+// orders below the discretisation error of the cavity and the change of the error is measured
+// (docs/performance.md, "Precision"); it halves the bytes per pair that each loop streams.
+// All arithmetic stays in double. -DSPHDEM_PAIR_PRECISION=double restores double storage.
+#ifdef SPHDEM_PAIR_DOUBLE
+using PairReal = double;
+#else
+using PairReal = float;
+#endif
+
 #if defined(SPHDEM_SIMD_AVX512) || defined(SPHDEM_SIMD_AVX2)
 // 4 records of 4 consecutive doubles, transposed into 4 vectors of one field each.
 inline void transpose4(const double* const p[4], __m256d* c) {
@@ -49,6 +60,8 @@ struct Vec {
     return _mm512_setr_pd(p[j[0]], p[j[1]], p[j[2]], p[j[3]], p[j[4]], p[j[5]], p[j[6]], p[j[7]]);
   }
   void store(double* p) const { _mm512_storeu_pd(p, v); }
+  static Vec load(const float* p) { return _mm512_cvtps_pd(_mm256_loadu_ps(p)); }
+  void store(float* p) const { _mm256_storeu_ps(p, _mm512_cvtpd_ps(v)); }
   friend Vec operator+(Vec a, Vec b) { return _mm512_add_pd(a.v, b.v); }
   friend Vec operator-(Vec a, Vec b) { return _mm512_sub_pd(a.v, b.v); }
   friend Vec operator*(Vec a, Vec b) { return _mm512_mul_pd(a.v, b.v); }
@@ -105,6 +118,8 @@ struct Vec {
     return _mm256_setr_pd(p[j[0]], p[j[1]], p[j[2]], p[j[3]]);
   }
   void store(double* p) const { _mm256_storeu_pd(p, v); }
+  static Vec load(const float* p) { return _mm256_cvtps_pd(_mm_loadu_ps(p)); }
+  void store(float* p) const { _mm_storeu_ps(p, _mm256_cvtpd_ps(v)); }
   friend Vec operator+(Vec a, Vec b) { return _mm256_add_pd(a.v, b.v); }
   friend Vec operator-(Vec a, Vec b) { return _mm256_sub_pd(a.v, b.v); }
   friend Vec operator*(Vec a, Vec b) { return _mm256_mul_pd(a.v, b.v); }
@@ -169,6 +184,8 @@ struct Vec {
     Vec r; for (int l = 0; l < kLanes; ++l) r.v[l] = p[j[l]]; return r;
   }
   void store(double* p) const { for (int l = 0; l < kLanes; ++l) p[l] = v[l]; }
+  static Vec load(const float* p) { Vec r; for (int l = 0; l < kLanes; ++l) r.v[l] = p[l]; return r; }
+  void store(float* p) const { for (int l = 0; l < kLanes; ++l) p[l] = static_cast<float>(v[l]); }
 #define SPHDEM_V4_OP(op)                                                     \
   friend Vec operator op(Vec a, Vec b) {                                        \
     Vec r; for (int l = 0; l < kLanes; ++l) r.v[l] = a.v[l] op b.v[l]; return r; \

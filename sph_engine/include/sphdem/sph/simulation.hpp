@@ -39,7 +39,11 @@ struct RunStats {
   long steps = 0;
   double time = 0;            // s (simulated)
   double wall_seconds = 0;    // s
-  double neighbour_seconds = 0, density_seconds = 0, force_seconds = 0;
+  // Wall time by phase: kick and drift (with wall motion and checks of the walls' planes),
+  // neighbour-list builds (binning, reordering, the list), pair kernels (W, F of every list
+  // entry, summation density), density/pressure and walls, forces with the closing kick.
+  double integrate_seconds = 0, neighbour_seconds = 0, kernel_seconds = 0, density_seconds = 0,
+         force_seconds = 0;
   double pairs_per_step = 0;  // average neighbour-list entries per step (all particles)
   long list_builds = 0;       // neighbour-list rebuilds
   long wall_reflections = 0;  // fluid particles put back across a wall plane (see Solver::reflect_at_walls)

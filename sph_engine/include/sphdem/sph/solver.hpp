@@ -96,7 +96,9 @@ class Solver final : public Simulation {
     reflect_at_walls();
     ++step_;
     t_ += dt;
+    const auto ta = clock::now();
     if (2.0 * max_displacement() > p_.skin) refresh_neighbours(true);
+    const auto tb = clock::now();
     pair_kernels();
     const auto t1 = clock::now();
     if (cont) {
@@ -133,7 +135,9 @@ class Solver final : public Simulation {
     const auto t3 = clock::now();
     stats_.steps = step_;
     stats_.time = t_;
-    stats_.neighbour_seconds += secs(t0, t1);
+    stats_.integrate_seconds += secs(t0, ta);
+    stats_.neighbour_seconds += secs(ta, tb);
+    stats_.kernel_seconds += secs(tb, t1);
     stats_.density_seconds += secs(t1, t2);
     stats_.force_seconds += secs(t2, t3);
     stats_.wall_seconds += secs(t0, t3);
@@ -307,7 +311,7 @@ class Solver final : public Simulation {
     amax_ = s.amax;
     stats_ = s.stats;
     // The list as it was built: same binning and candidate order from the same positions
-    // (pw_, pf_ and the packed records are recomputed by every step before use).
+    // (pf_ and the packed records are recomputed by every step before use).
     std::array<const double*, D> xb;
     for (int d = 0; d < D; ++d) {
       x_built_[d].assign(s.list_positions.begin() + d * n, s.list_positions.begin() + (d + 1) * n);
@@ -564,13 +568,14 @@ class Solver final : public Simulation {
     return std::sqrt(m2);
   }
 
-  // W and F = (1/r) dW/dr of every list entry at the current positions, computed once per step
-  // and shared by the density, wall, rate and force loops (zero beyond the support).
+  // F = (1/r) dW/dr of every entry of the fluid rows at the current positions, computed once
+  // per step and shared by the rate and force loops (zero beyond the support). Wall rows and
+  // the normalised density compute their W where they use it, so no W is stored.
   void pair_kernels() {
     const std::size_t np = cells_.pair_count();
-    if (pw_.size() < np) { pw_.resize(np); pf_.resize(np); }
+    if (pf_.size() < np) pf_.resize(np);
     rho_new_.resize(ps_.size());
-    // The plain summation density is summed here, on the fly, so fluid rows need not store W.
+    // The plain summation density is summed here, on the fly.
     const bool sum = p_.density == DensityMode::Summation;
     if (periodic_) sum ? pair_kernels_impl<true, true>() : pair_kernels_impl<true, false>();
     else sum ? pair_kernels_impl<false, true>() : pair_kernels_impl<false, false>();
@@ -581,8 +586,7 @@ class Solver final : public Simulation {
     const std::size_t n = ps_.size();
     const std::uint32_t* __restrict list = cells_.list();
     const std::size_t* __restrict start = cells_.starts();
-    double* __restrict pw = pw_.data();
-    double* __restrict pf = pf_.data();
+    simd::PairReal* __restrict pf = pf_.data();
     double* __restrict rho_new = rho_new_.data();
     const unsigned char* __restrict kind = kind_.data();
     std::array<const double* __restrict, D> x;
@@ -593,13 +597,13 @@ class Solver final : public Simulation {
       // Thread-local copies: the compiler then keeps the kernel constants in registers
       // (through a shared object it must reload them after every store).
       const Kern kern(h);
-      const double w0 = kern.W(0.0);  // the self term (not in the list)
+      [[maybe_unused]] const double w0 = kern.W(0.0);  // the self term (not in the list)
       const Vec rc2 = Vec::all(rc * rc), zero = Vec::zero();
 #pragma omp for schedule(static)
       for (std::size_t i = 0; i < n; ++i) {
+        if (kind[i] != 0) continue;
         Vec xi[D];
         for (int d = 0; d < D; ++d) xi[d] = Vec::all(x[d][i]);
-        const bool fused = Sum && kind[i] == 0;
         Vec wsum = zero;
         for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
           const std::uint32_t* j = list + k;
@@ -612,12 +616,10 @@ class Solver final : public Simulation {
           kern.WF4(r2, w, f);
           // Padding entries (j = i) and entries beyond the support are exact zeros.
           const simd::Mask in = (r2 < rc2) & simd::index_ne(j, static_cast<std::uint32_t>(i));
-          const Vec win = select(in, w, zero);
-          if (fused) wsum += win;
-          else win.store(pw + k);
+          if constexpr (Sum) wsum += select(in, w, zero);
           select(in, f, zero).store(pf + k);
         }
-        if (fused) rho_new[i] = m_[i] * (w0 + wsum.sum());
+        if constexpr (Sum) rho_new[i] = m_[i] * (w0 + wsum.sum());
       }
     }
   }
@@ -635,16 +637,30 @@ class Solver final : public Simulation {
     if (p_.density == DensityMode::NormalisedSummation) {
       const Kern kern(p_.h);
       const double w0 = kern.W(0.0);  // the self term (not in the list)
+      const std::uint32_t* __restrict list = cells_.list();
+      const std::size_t* __restrict start = cells_.starts();
+      using simd::Vec;
+      const Vec rc2 = Vec::all(rc_ * rc_), zero = Vec::zero();
 #pragma omp parallel for schedule(static)
       for (std::size_t i = 0; i < n; ++i) {
         if (kind_[i] != 0) continue;
-        double s = m_[i] * w0, sv = m_[i] / rho_[i] * w0;
-        for (std::size_t k = cells_.begin(i); k < cells_.end(i); ++k) {
-          const std::size_t j = cells_.at(k);
-          s += m_[j] * pw_[k];
-          sv += m_[j] / rho_[j] * pw_[k];
+        Vec s = zero, sv = zero, xi[D];
+        for (int d = 0; d < D; ++d) xi[d] = Vec::all(x_[d][i]);
+        for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
+          const std::uint32_t* j = list + k;
+          Vec dx[D];
+          for (int d = 0; d < D; ++d) dx[d] = xi[d] - Vec::gather(x_[d], j);
+          if (periodic_) cells_.wrap_dx(dx);
+          Vec r2 = dx[0] * dx[0];
+          for (int d = 1; d < D; ++d) r2 = fma(dx[d], dx[d], r2);
+          Vec w, f;
+          kern.WF4(r2, w, f);
+          w = select((r2 < rc2) & simd::index_ne(j, static_cast<std::uint32_t>(i)), w, zero);
+          const Vec mj = Vec::gather(m_, j);
+          s = fma(mj, w, s);
+          sv = fma(mj / Vec::gather(rho_, j), w, sv);
         }
-        rho_new_[i] = s / sv;
+        rho_new_[i] = (m_[i] * w0 + s.sum()) / (m_[i] / rho_[i] * w0 + sv.sum());
       }
     }
 #pragma omp parallel for schedule(static)
@@ -721,7 +737,7 @@ class Solver final : public Simulation {
     }
     const std::uint32_t* __restrict list = cells_.list();
     const std::size_t* __restrict start = cells_.starts();
-    const double* __restrict pf = pf_.data();
+    const simd::PairReal* __restrict pf = pf_.data();
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       if (kind_[i] != 0) continue;
@@ -820,23 +836,34 @@ class Solver final : public Simulation {
     const std::size_t n = ps_.size();
     const double h = p_.h, ramp = wall_factor();
     const Kern kern(h);
+    const std::uint32_t* __restrict list = cells_.list();
+    const std::size_t* __restrict start = cells_.starts();
+    using simd::Vec;
+    const Vec rc2 = Vec::all(rc_ * rc_), zero = Vec::zero();
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       if (kind_[i] != 1) continue;
-      double sw = 0, sp = 0, srg = 0, sv[D] = {};
-      for (std::size_t k = cells_.begin(i); k < cells_.end(i); ++k) {
-        const std::size_t j = cells_.at(k);
-        const double w = pw_[k];
-        if (w == 0.0) continue;
-        double dx[D];
-        disp(i, j, dx);
-        double gdx = 0;
-        for (int d = 0; d < D; ++d) gdx += p_.gravity[d] * dx[d];
-        sw += w;
-        sp += p_field_[j] * w;
-        srg += rho_[j] * gdx * w;
-        for (int d = 0; d < D; ++d) sv[d] += v_[d][j] * w;
+      // Wall rows hold fluid neighbours only (and padding j = i, masked out).
+      Vec vsw = zero, vsp = zero, vsrg = zero, vsv[D], xi[D];
+      for (int d = 0; d < D; ++d) { vsv[d] = zero; xi[d] = Vec::all(x_[d][i]); }
+      for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
+        const std::uint32_t* j = list + k;
+        Vec dx[D];
+        for (int d = 0; d < D; ++d) dx[d] = xi[d] - Vec::gather(x_[d], j);
+        if (periodic_) cells_.wrap_dx(dx);
+        Vec r2 = dx[0] * dx[0], gdx = Vec::all(p_.gravity[0]) * dx[0];
+        for (int d = 1; d < D; ++d) { r2 = fma(dx[d], dx[d], r2); gdx = fma(Vec::all(p_.gravity[d]), dx[d], gdx); }
+        Vec w, f;
+        kern.WF4(r2, w, f);
+        w = select((r2 < rc2) & simd::index_ne(j, static_cast<std::uint32_t>(i)), w, zero);
+        vsw += w;
+        vsp = fma(Vec::gather(p_field_, j), w, vsp);
+        vsrg = fma(Vec::gather(rho_, j) * gdx, w, vsrg);
+        for (int d = 0; d < D; ++d) vsv[d] = fma(Vec::gather(v_[d], j), w, vsv[d]);
       }
+      const double sw = vsw.sum(), sp = vsp.sum(), srg = vsrg.sum();
+      double sv[D];
+      for (int d = 0; d < D; ++d) sv[d] = vsv[d].sum();
       if (sw > 0) {
         p_field_[i] = (sp + srg) / sw;
         // Free surfaces (walls.no_tension): a wall pushes but cannot pull. Under a draining film
@@ -887,7 +914,7 @@ class Solver final : public Simulation {
     const double nu = p_.nu, pb = p_.p_tvf;
     const std::uint32_t* __restrict list = cells_.list();
     const std::size_t* __restrict start = cells_.starts();
-    const double* __restrict pf = pf_.data();
+    const simd::PairReal* __restrict pf = pf_.data();
     const auto& pk = tvf_pack_;
     double vmax = 0, amax = 0;
 #pragma omp parallel for schedule(static) reduction(max : vmax, amax)
@@ -1050,7 +1077,8 @@ class Solver final : public Simulation {
   double *rho_ = nullptr, *p_field_ = nullptr, *m_ = nullptr, *m0_ = nullptr, *frac_ = nullptr,
          *drho_ = nullptr, *dp_ = nullptr, *kindf_ = nullptr;
   std::vector<unsigned char> kind_;
-  std::vector<double> rho_new_, pw_, pf_;
+  std::vector<double> rho_new_;
+  std::vector<simd::PairReal> pf_;  // F of every list entry of the fluid rows (pair_kernels)
   simd::Packed<3 * D + 3> tvf_pack_;  // neighbour records of the TVF momentum loop
   simd::Packed<2 * D + 2> edac_pack_;  // and of the EDAC pressure-rate loop
   std::array<std::vector<double>, D> x_built_;
