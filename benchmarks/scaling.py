@@ -1,0 +1,409 @@
+#!/usr/bin/python3
+"""Scaling of the SPH engine with the particle count: time per particle-step and peak memory
+from about 1e3 to 1e6 particles, for the 2D lid-driven cavity (cases/cavity/cavity.toml) and a 3D
+periodic box (benchmarks/stress/scaling_box3d.toml), on 1 and 2 OpenMP threads.
+
+Every run is `sph run CASE --set sph.spacing=... --set time.dt_max=... --set time.end=...` with
+a fixed number of steps (dt_max below the stability limits, so that every step is dt_max) and no
+snapshots but the initial and the end one. Per run it records
+- the step time: the sum of the phases of the program's "sph: done:" line (time inside the
+  steps; the phase names are not assumed, so new phases are counted too), per particle-step;
+- the program's own wall time and rate (these include the two snapshot writes);
+- the child's CPU time and wall time as seen from here (include start-up and set-up);
+- the child's peak resident set size (ru_maxrss of that child, from os.wait4), per particle:
+  this includes the program's fixed overhead (binary, libraries, OpenMP and HDF5 buffers), so
+  a fit RSS = a + b N over the sizes of a case is also given; b is the memory per particle.
+
+Writes benchmarks/results/scaling.csv and scaling.png (--quick: scaling_quick.*).
+
+    python3 benchmarks/scaling.py [--quick] [--sph build/sph_engine/sph] [--max-particles N]
+    python3 benchmarks/scaling.py --memory-run     # 2 M particles in 3D: does it fit in 4 GiB?
+"""
+import argparse
+import math
+import os
+import re
+import resource
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CASES = {
+    # name: (case file, dimension, h / dx, largest flow speed [m/s], sound speed [m/s], viscosity [m^2/s])
+    "cavity2d": ("cases/cavity/cavity.toml", 2, 1.2, 0.01, 0.1, 1e-6),
+    "box3d": ("benchmarks/stress/scaling_box3d.toml", 3, 1.0, 0.001, 0.1, 1e-6),
+}
+LENGTH = 0.01  # m, the side of both domains
+FOUR_GIB = 4294967296
+
+
+def die(msg):
+    sys.exit(f"scaling.py: {msg}")
+
+
+def dt_for(case, spacing):
+    """Half the smallest of the program's CFL and viscous limits (docs/case-file.md, [time]), so
+    that every step is dt_max and the step count is fixed."""
+    _, _, hdx, umax, c0, nu = CASES[case]
+    h = hdx * spacing
+    cfl = 0.25 * h / (c0 + 2 * umax)
+    visc = 0.125 * h * h / nu
+    return 0.5 * min(cfl, visc)
+
+
+def lattice_n(case, particles):
+    """Particles per side of the fluid lattice for about `particles` fluid particles."""
+    dim = CASES[case][1]
+    return max(4, round(particles ** (1.0 / dim)))
+
+
+def steps_for(particles, quick):
+    """Steps per run: about 1e7 particle-steps (2e6 in --quick), between 20 and 2000 steps, so
+    that small runs last long enough to time and big ones stay short."""
+    target = 2e6 if quick else 1e7
+    return int(min(2000, max(20, round(target / particles))))
+
+
+DONE_RE = re.compile(r"^sph: done: (\d+) steps.*? in ([0-9.eE+-]+) s wall \(([0-9.eE+-]+) M particle-steps/s; (.*?)\)",
+                     re.M)
+PHASE_RE = re.compile(r"([A-Za-z][A-Za-z +/_-]*?) ([0-9.eE+-]+) s(?:,|$)")
+COUNT_RE = re.compile(r"(\d+) fluid(?: \+ (\d+) wall)? particles")
+
+
+def parse_output(text, where):
+    m = COUNT_RE.search(text)
+    if not m:
+        raise RuntimeError(f"{where}: no 'N fluid (+ M wall) particles' in the program's output")
+    fluid = int(m.group(1))
+    wall = int(m.group(2) or 0)
+    d = DONE_RE.search(text)
+    if not d:
+        raise RuntimeError(f"{where}: no 'sph: done: ... (X M particle-steps/s; phase T s, ...)' line in the "
+                           f"program's output")
+    phases = {}
+    for name, secs in PHASE_RE.findall(d.group(4).strip()):
+        phases[name.strip().replace(" ", "_").replace("+", "_")] = float(secs)
+    if not phases:
+        raise RuntimeError(f"{where}: no phase times in the done line: {d.group(0)}")
+    lists = re.search(r"([0-9.eE+]+) list entries per step", text)
+    builds = re.search(r"(\d+) neighbour-list builds", text)
+    return {
+        "fluid": fluid, "wall": wall, "steps": int(d.group(1)), "prog_wall_s": float(d.group(2)),
+        "prog_mps": float(d.group(3)), "phases": phases,
+        "pairs_per_step": float(lists.group(1)) if lists else float("nan"),
+        "list_builds": int(builds.group(1)) if builds else -1,
+    }
+
+
+def run_child(cmd, env, log_path):
+    """Runs cmd, output to log_path; returns (exit code, wall s, user+sys CPU s, peak RSS bytes).
+    os.wait4 gives this child's own rusage (RUSAGE_CHILDREN's ru_maxrss is a maximum over all
+    children so far, not a per-run figure)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    with open(log_path, "w") as log:
+        t0 = time.perf_counter()
+        p = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)
+        _, status, ru = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t0
+    p.returncode = os.waitstatus_to_exitcode(status)  # so that Popen does not wait again
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = ru.ru_utime + ru.ru_stime
+    # Cross-check of the two ways of reading the CPU time (they agree unless another child ran).
+    cpu_delta = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if abs(cpu_delta - cpu) > 0.05 * max(cpu, 0.1):
+        print(f"scaling.py: note: CPU time of wait4 ({cpu:.3f} s) and RUSAGE_CHILDREN delta ({cpu_delta:.3f} s) "
+              f"differ", file=sys.stderr)
+    return p.returncode, wall, cpu, ru.ru_maxrss * 1024  # ru_maxrss is in KiB on Linux
+
+
+def one_run(sph, case, n_side, threads, steps, tmp, extra=()):
+    spacing = LENGTH / n_side
+    dt = dt_for(case, spacing)
+    end = steps * dt
+    out = os.path.join(tmp, f"{case}_{n_side}_{threads}")
+    cmd = [sph, "run", os.path.join(ROOT, CASES[case][0]), "--out", out, "--overwrite",
+           "--set", f"sph.spacing={spacing!r}", "--set", f"time.dt_max={dt!r}", "--set", f"time.end={end!r}",
+           # Only the initial snapshot (always written) and the end one.
+           "--set", f"output.interval={end!r}", "--set", f"output.start={end!r}",
+           "--set", "output.log_interval=0", *extra]
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+    log_path = out + ".log"
+    rc, wall, cpu, rss = run_child(cmd, env, log_path)
+    with open(log_path) as f:
+        text = f.read()
+    shutil.rmtree(out, ignore_errors=True)
+    if rc != 0:
+        tail = "\n".join(text.strip().splitlines()[-5:])
+        raise RuntimeError(f"{shlex.join(cmd)} (OMP_NUM_THREADS={threads}) exited with {rc}:\n{tail}")
+    r = parse_output(text, f"{case} N={n_side} threads={threads}")
+    r.update(case=case, dim=CASES[case][1], n_side=n_side, threads=threads, spacing=spacing, dt=dt,
+             child_wall_s=wall, child_cpu_s=cpu, peak_rss=rss, cmd=cmd)
+    n = r["fluid"] + r["wall"]
+    r["particles"] = n
+    ps = n * r["steps"]
+    r["step_s"] = sum(r["phases"].values())
+    r["ns_per_pstep"] = r["step_s"] / ps * 1e9
+    r["prog_ns_per_pstep"] = r["prog_wall_s"] / ps * 1e9
+    r["cpu_ns_per_pstep"] = cpu / ps * 1e9
+    r["bytes_per_particle"] = rss / n
+    return r
+
+
+def fit_linear(xs, ys):
+    """Least squares y = a + b x."""
+    n = len(xs)
+    mx, my = sum(xs) / n, sum(ys) / n
+    sxx = sum((x - mx) ** 2 for x in xs)
+    if n < 2 or sxx == 0:
+        return float("nan"), float("nan")
+    b = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
+    return my - b * mx, b
+
+
+def git_head():
+    try:
+        r = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+        return r.stdout.strip() or "unknown"
+    except OSError:
+        return "unknown"
+
+
+def memory_run(args):
+    """2 M particles (126^3) in the 3D box, a few steps; peak RSS against 4 GiB."""
+    n_side = 126
+    n = n_side ** 3
+    # Not prlimit --as: an address-space limit also counts reserved, untouched memory, and the
+    # program's failure under it is not clean (std::bad_alloc reported as a case-file error, or
+    # an abort when it is thrown inside an OpenMP region). Instead the peak RSS is predicted from
+    # a 40^3 run and the big run only starts when the machine has that much memory free.
+    with tempfile.TemporaryDirectory(prefix="sphdem_scaling_") as tmp:
+        small = one_run(args.sph, "box3d", 40, args.threads_memory, 3, tmp)
+    need = 1.25 * small["bytes_per_particle"] * n
+    avail = limit = None
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    avail = int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        with open("/sys/fs/cgroup/memory.max") as f:
+            v = f.read().strip()
+        if v != "max":
+            with open("/sys/fs/cgroup/memory.current") as f:
+                limit = int(v) - int(f.read().strip())
+    except (OSError, ValueError):
+        pass
+    free = [x for x in (avail, limit) if x is not None]
+    print(f"scaling.py: memory run: 40^3 box: {small['bytes_per_particle']:.0f} B/particle; {n} particles "
+          f"predicted to need about {need / 2**30:.1f} GiB (with 25 % margin); "
+          + (f"{min(free) / 2**30:.1f} GiB available (MemAvailable, cgroup memory.max)" if free
+             else "available memory unknown"), flush=True)
+    if free and min(free) < need:
+        print(f"scaling.py: memory run: NOT RUN (not enough free memory here); the prediction "
+              f"{small['bytes_per_particle'] * n / 2**30:.1f} GiB {'exceeds' if small['bytes_per_particle'] * n > FOUR_GIB else 'is within'} "
+              f"4 GiB, but that is not a measurement of the 2 M run")
+        return 0
+    print(f"scaling.py: memory run: 3D periodic box, {n_side}^3 = {n} particles, {args.memory_steps} steps, "
+          f"{args.threads_memory} thread(s), {args.sph}", flush=True)
+    results = []
+    with tempfile.TemporaryDirectory(prefix="sphdem_scaling_") as tmp:
+        for label, ex in (("defaults", ()), ("output.save_last_good_state=false",
+                                             ("--set", "output.save_last_good_state=false"))):
+            r = one_run(args.sph, "box3d", n_side, args.threads_memory, args.memory_steps, tmp, ex)
+            results.append((label, r))
+            if not args.memory_both:
+                break
+    for label, r in results:
+        fits = r["peak_rss"] <= FOUR_GIB
+        print(f"scaling.py: memory run ({label}): {r['particles']} particles, peak RSS {r['peak_rss']} B "
+              f"= {r['peak_rss'] / 2**30:.3f} GiB = {r['bytes_per_particle']:.0f} B/particle (with the fixed "
+              f"overhead); {r['steps']} steps at {r['ns_per_pstep']:.0f} ns/particle-step")
+        print(f"scaling.py: memory run ({label}): {'FITS' if fits else 'DOES NOT FIT'} in 4 GiB "
+              f"(4294967296 B): peak RSS is {r['peak_rss'] / FOUR_GIB * 100:.1f} % of it"
+              + ("" if fits else f"; {FOUR_GIB / r['particles']:.0f} B/particle would be needed"))
+    return 0
+
+
+def plot(rows, png, title):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    styles = {("cavity2d", 1): ("C0", "o", "-"), ("cavity2d", 2): ("C0", "s", "--"),
+              ("box3d", 1): ("C3", "o", "-"), ("box3d", 2): ("C3", "s", "--")}
+    allv = []
+    for (case, threads), (col, mk, ls) in styles.items():
+        sel = sorted((r for r in rows if r["case"] == case and r["threads"] == threads), key=lambda r: r["particles"])
+        if not sel:
+            continue
+        x = [r["particles"] for r in sel]
+        y = [r["ns_per_pstep"] for r in sel]
+        allv += y
+        name = "2D cavity" if case == "cavity2d" else "3D periodic box"
+        ax.plot(x, y, color=col, marker=mk, ls=ls, label=f"{name}, {threads} thread{'s' if threads > 1 else ''}")
+        if threads == 1:
+            ax2.plot(x, [r["bytes_per_particle"] for r in sel], color=col, marker=mk, ls=ls, label=name)
+            _, b = fit_linear(x, [r["peak_rss"] for r in sel])
+            if b > 0:
+                ax2.plot([min(x), max(x)], [b, b], color=col, ls=":", label=f"{name}: fit slope b = {b:.0f} B")
+    xs = [r["particles"] for r in rows]
+    if allv:
+        ref = math.exp(sum(math.log(v) for v in allv) / len(allv))
+        ax.plot([min(xs), max(xs)], [ref, ref], color="0.5", ls=":", label="slope 0 (time linear in N)")
+    for a in (ax, ax2):
+        a.set_xscale("log")
+        a.set_yscale("log")
+        a.set_xlabel("particles (fluid + wall)")
+        a.grid(True, which="both", alpha=0.3)
+    ax.set_ylabel("step time per particle-step [ns]")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax2.set_ylabel("peak RSS / particles [B] (incl. fixed overhead)")
+    ax2.set_title("memory (1 thread)")
+    ax2.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sph", default=os.path.join(ROOT, "build", "sph_engine", "sph"),
+                    help="the sph program (default build/sph_engine/sph)")
+    ap.add_argument("--quick", action="store_true", help="3 sizes, fewer steps: a smoke run")
+    ap.add_argument("--max-particles", type=float, default=1e6, help="largest size (default 1e6)")
+    ap.add_argument("--min-particles", type=float, default=1e3, help="smallest size (default 1e3)")
+    ap.add_argument("--sizes", type=int, default=7, help="sizes, log-spaced (default 7; --quick: 3)")
+    ap.add_argument("--threads", default="1,2", help="thread counts (default 1,2)")
+    ap.add_argument("--cases", default="cavity2d,box3d", help="cases (default cavity2d,box3d)")
+    ap.add_argument("--out", default=None,
+                    help="output stem (default benchmarks/results/scaling, --quick: .../scaling_quick)")
+    ap.add_argument("--repeat", type=int, default=1, help="runs of every size, the fastest kept (default 1)")
+    ap.add_argument("--note", default="", help="text for the CSV header, e.g. which engine was built")
+    ap.add_argument("--memory-run", action="store_true",
+                    help="only the 2 M particle 3D box: peak RSS against 4 GiB")
+    ap.add_argument("--memory-steps", type=int, default=5, help="steps of the memory run (default 5)")
+    ap.add_argument("--threads-memory", type=int, default=2, help="threads of the memory run (default 2)")
+    ap.add_argument("--memory-both", action="store_true",
+                    help="memory run also with output.save_last_good_state=false (the copy of the particles)")
+    args = ap.parse_args()
+
+    args.sph = os.path.abspath(args.sph)
+    if not os.access(args.sph, os.X_OK):
+        die(f"--sph {args.sph}: no such program (build it: cmake --build <build> --target sph)")
+    if args.memory_run:
+        return memory_run(args)
+
+    try:
+        threads = [int(t) for t in args.threads.split(",")]
+    except ValueError:
+        die(f"--threads {args.threads!r}: expected comma-separated integers, e.g. 1,2")
+    if args.repeat < 1:
+        die(f"--repeat {args.repeat}: expected at least 1")
+    if any(t < 1 for t in threads):
+        die(f"--threads {args.threads!r}: thread counts must be at least 1")
+    cases = args.cases.split(",")
+    for c in cases:
+        if c not in CASES:
+            die(f"--cases: unknown case {c!r} (known: {', '.join(CASES)})")
+    nsizes = 3 if args.quick else args.sizes
+    if nsizes < 1:
+        die("--sizes must be at least 1")
+    lo, hi = args.min_particles, args.max_particles
+    if not (0 < lo <= hi):
+        die(f"--min-particles {lo:g} / --max-particles {hi:g}: expected 0 < min <= max")
+    if args.quick:
+        hi = min(hi, 1e5)
+    targets = [lo * (hi / lo) ** (k / max(nsizes - 1, 1)) for k in range(nsizes)] if nsizes > 1 else [hi]
+    stem = args.out or os.path.join(ROOT, "benchmarks", "results", "scaling_quick" if args.quick else "scaling")
+    os.makedirs(os.path.dirname(os.path.abspath(stem)), exist_ok=True)
+
+    load0 = os.getloadavg()
+    t_start = time.time()
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="sphdem_scaling_") as tmp:
+        for case in cases:
+            for target in targets:
+                n_side = lattice_n(case, target)
+                steps = steps_for(n_side ** CASES[case][1], args.quick)
+                for t in threads:
+                    # Best of --repeat runs: on a shared machine the fastest is the least disturbed.
+                    best = None
+                    for _ in range(args.repeat):
+                        load = os.getloadavg()[0]
+                        try:
+                            r = one_run(args.sph, case, n_side, t, steps, tmp)
+                        except RuntimeError as e:
+                            die(str(e))
+                        r["load"] = load
+                        if best is None or r["ns_per_pstep"] < best["ns_per_pstep"]:
+                            best = r
+                    r = best
+                    rows.append(r)
+                    ph = ", ".join(f"{k} {v:.3g}" for k, v in r["phases"].items())
+                    print(f"{case:8s} N={r['particles']:8d} threads={t} steps={r['steps']:4d}: "
+                          f"{r['ns_per_pstep']:7.1f} ns/particle-step in the steps "
+                          f"({r['prog_ns_per_pstep']:.1f} with snapshots, {r['cpu_ns_per_pstep']:.1f} CPU), "
+                          f"peak RSS {r['peak_rss'] / 2**20:.1f} MiB = {r['bytes_per_particle']:.0f} B/particle "
+                          f"[{ph} s]", flush=True)
+    load1 = os.getloadavg()
+    elapsed = time.time() - t_start
+
+    fits = []
+    for case in cases:
+        for t in threads:
+            sel = [r for r in rows if r["case"] == case and r["threads"] == t]
+            a, b = fit_linear([r["particles"] for r in sel], [r["peak_rss"] for r in sel])
+            fits.append((case, t, a, b))
+            print(f"fit {case} threads={t}: peak RSS = {a / 2**20:.1f} MiB + {b:.0f} B x particles")
+
+    phase_names = []
+    for r in rows:
+        for k in r["phases"]:
+            if k not in phase_names:
+                phase_names.append(k)
+    cols = ["case", "dim", "threads", "n_side", "fluid", "wall", "particles", "steps", "dt_s", "step_s",
+            "ns_per_pstep", "prog_wall_s", "prog_ns_per_pstep", "child_wall_s", "child_cpu_s", "cpu_ns_per_pstep",
+            "peak_rss_bytes", "bytes_per_particle", "pairs_per_particle", "list_builds", "load_avg_1min"] + \
+           [f"{k}_s" for k in phase_names]
+    argv = " ".join(shlex.quote(a) for a in sys.argv[1:])
+    csv = stem + ".csv"
+    with open(csv, "w") as f:
+        f.write(f"# command: python3 benchmarks/scaling.py {argv}".rstrip() + "\n")
+        f.write(f"# sph: {args.sph}; repository HEAD {git_head()}"
+                + (f"; {args.note}" if args.note else "") + "\n")
+        f.write(f"# {time.strftime('%Y-%m-%d %H:%M %Z')}, {os.cpu_count()} CPUs, load average {load0[0]:.2f} "
+                f"before, {load1[0]:.2f} after, {elapsed:.0f} s in all\n")
+        f.write("# ns_per_pstep: sum of the phase times of the 'sph: done:' line / (particles x steps), "
+                "particles = fluid + wall; prog_*: the program's wall time, which includes the initial and "
+                "the end snapshot; child_*: as seen from the script, with start-up and set-up; load_avg_1min: "
+                f"of the machine at the start of the run; best of {args.repeat} run(s) per row\n")
+        f.write("# peak_rss_bytes: ru_maxrss of the child (os.wait4); bytes_per_particle = peak RSS / particles, "
+                "including the program's fixed overhead. Fits peak RSS = a + b particles (least squares over "
+                "the sizes):\n")
+        for case, t, a, b in fits:
+            f.write(f"#   {case} threads={t}: a = {a:.4g} B, b = {b:.4g} B/particle\n")
+        f.write(",".join(cols) + "\n")
+        for r in rows:
+            vals = [r["case"], r["dim"], r["threads"], r["n_side"], r["fluid"], r["wall"], r["particles"],
+                    r["steps"], f"{r['dt']:.4g}", f"{r['step_s']:.4g}", f"{r['ns_per_pstep']:.4g}",
+                    f"{r['prog_wall_s']:.4g}", f"{r['prog_ns_per_pstep']:.4g}", f"{r['child_wall_s']:.4g}",
+                    f"{r['child_cpu_s']:.4g}", f"{r['cpu_ns_per_pstep']:.4g}", r["peak_rss"],
+                    f"{r['bytes_per_particle']:.1f}", f"{r['pairs_per_step'] / r['particles']:.2f}",
+                    r["list_builds"], f"{r['load']:.2f}"] + [f"{r['phases'].get(k, float('nan')):.4g}" for k in phase_names]
+            f.write(",".join(str(v) for v in vals) + "\n")
+    png = stem + ".png"
+    plot(rows, png, "SPH step time per particle-step" + (" (quick)" if args.quick else ""))
+    print(f"scaling.py: wrote {csv} and {png} ({elapsed:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
