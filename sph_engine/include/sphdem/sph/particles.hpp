@@ -75,12 +75,20 @@ class ParticleSet {
     n_ = n;
   }
   // New order: particle k of the result is particle perm[k] of the old order.
+  // Components are permuted in parallel, one per thread at a time (each into its own buffer).
   void permute(const std::vector<std::size_t>& perm) {
-    std::vector<double> tmp(n_);
-    for (auto& f : fields_) {
-      for (int c = 0; c < f.spec.ncomp; ++c) {
-        double* d = f.comp(c, n_);
-        for (std::size_t k = 0; k < n_; ++k) tmp[k] = d[perm[k]];
+    std::vector<double*> comps;
+    for (auto& f : fields_)
+      for (int c = 0; c < f.spec.ncomp; ++c) comps.push_back(f.comp(c, n_));
+    const std::size_t n = n_;
+    const long nc = static_cast<long>(comps.size());
+#pragma omp parallel
+    {
+      std::vector<double> tmp(n);
+#pragma omp for schedule(dynamic, 1)
+      for (long q = 0; q < nc; ++q) {
+        double* d = comps[static_cast<std::size_t>(q)];
+        for (std::size_t k = 0; k < n; ++k) tmp[k] = d[perm[k]];
         std::copy(tmp.begin(), tmp.end(), d);
       }
     }

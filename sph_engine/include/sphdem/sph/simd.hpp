@@ -87,6 +87,13 @@ inline Mask index_ne(const std::uint32_t* j, std::uint32_t i) {
 }
 inline unsigned bits(Mask m) { return m.m; }  // lane l -> bit l
 inline Mask first_lanes(int count) { return {static_cast<__mmask8>((1u << count) - 1u)}; }
+// Writes the j[l] whose bit l is set, in order, to out[0..]; returns how many. Stores a whole
+// vector (out needs kLanes slots of room).
+inline int compress_store(const std::uint32_t* j, unsigned bits, std::uint32_t* out) {
+  const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(j));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), _mm256_maskz_compress_epi32(static_cast<__mmask8>(bits), v));
+  return __builtin_popcount(bits);
+}
 // 14-bit estimates, two Newton steps: relative error ~1e-16.
 inline Vec rsqrt(Vec a) {
   Vec y = _mm512_rsqrt14_pd(a.v);
@@ -150,6 +157,26 @@ inline Mask first_lanes(int count) {
   const __m256i lane = _mm256_setr_epi64x(0, 1, 2, 3);
   return {_mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(count), lane))};
 }
+// Writes the j[l] whose bit l is set, in order, to out[0..]; returns how many. A byte shuffle
+// from a table of the 16 lane subsets; stores a whole vector (out needs kLanes slots of room).
+inline int compress_store(const std::uint32_t* j, unsigned bits, std::uint32_t* out) {
+  struct Table {
+    alignas(16) unsigned char b[16][16];
+    constexpr Table() : b{} {
+      for (int m = 0; m < 16; ++m) {
+        int o = 0;
+        for (int l = 0; l < 4; ++l)
+          if (m >> l & 1) { for (int q = 0; q < 4; ++q) b[m][4 * o + q] = static_cast<unsigned char>(4 * l + q); ++o; }
+        for (; o < 4; ++o) for (int q = 0; q < 4; ++q) b[m][4 * o + q] = 0x80;  // zero
+      }
+    }
+  };
+  static constexpr Table t;
+  const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(j));
+  const __m128i c = _mm_load_si128(reinterpret_cast<const __m128i*>(t.b[bits & 15u]));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm_shuffle_epi8(v, c));
+  return __builtin_popcount(bits & 15u);
+}
 // 1/sqrt(a) for a > 0: the single-precision estimate (relative error below 4e-4) refined by
 // three Newton steps in double, each squaring the error, to round-off (about 1 ulp); about
 // half the cost of sqrt and a division.
@@ -207,6 +234,11 @@ inline Vec select(Mask m, Vec a, Vec b) { Vec r; for (int l = 0; l < kLanes; ++l
 inline Mask index_ne(const std::uint32_t* j, std::uint32_t i) { Mask r; for (int l = 0; l < kLanes; ++l) r.m[l] = j[l] != i; return r; }
 inline unsigned bits(Mask m) { unsigned b = 0; for (int l = 0; l < kLanes; ++l) b |= static_cast<unsigned>(m.m[l]) << l; return b; }
 inline Mask first_lanes(int count) { Mask r; for (int l = 0; l < kLanes; ++l) r.m[l] = l < count; return r; }
+inline int compress_store(const std::uint32_t* j, unsigned bits, std::uint32_t* out) {
+  int c = 0;
+  for (int l = 0; l < kLanes; ++l) { out[c] = j[l]; c += (bits >> l) & 1u; }
+  return c;
+}
 inline Vec rsqrt(Vec a) { Vec r; for (int l = 0; l < kLanes; ++l) r.v[l] = 1.0 / std::sqrt(a.v[l]); return r; }
 inline Vec recip(Vec a) { Vec r; for (int l = 0; l < kLanes; ++l) r.v[l] = 1.0 / a.v[l]; return r; }
 inline void load_transposed(const double* const p[kLanes], Vec* c) {

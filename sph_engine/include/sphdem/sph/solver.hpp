@@ -537,7 +537,7 @@ class Solver final : public Simulation {
     if (reorder) {
       ps_.permute(cells_.order());
       for (std::size_t i = 0; i < ps_.size(); ++i) kind_[i] = static_cast<unsigned char>(kindf_[i]);
-      cells_.bin(x, ps_.size());
+      cells_.permuted();
     }
     build_pair_list(x);
     for (int d = 0; d < D; ++d) x_built_[d].assign(x_[d], x_[d] + ps_.size());
@@ -548,9 +548,7 @@ class Solver final : public Simulation {
     // Walls only ever sum over fluid neighbours. Self is left out (the density sums add it
     // analytically) and rows are padded with j = i to a multiple of the vector width: every
     // pair loop then runs in whole vectors, and j = i is an exact null entry (W = F = 0).
-    const unsigned char* kind = kind_.data();
-    cells_.build_list(
-        x, [kind](std::size_t i, std::size_t j) { return i != j && (kind[i] == 0 || kind[j] == 0); }, kRowPad);
+    cells_.build_list(x, typename CellList<D>::Filter{true, kind_.data()}, kRowPad);
   }
 
   // Largest displacement of a particle since the lists were built (periodic images folded).
@@ -572,7 +570,7 @@ class Solver final : public Simulation {
   // per step and shared by the rate and force loops (zero beyond the support). Wall rows and
   // the normalised density compute their W where they use it, so no W is stored.
   void pair_kernels() {
-    const std::size_t np = cells_.pair_count();
+    const std::size_t np = cells_.extent();
     if (pf_.size() < np) pf_.resize(np);
     rho_new_.resize(ps_.size());
     // The plain summation density is summed here, on the fly.
@@ -586,6 +584,7 @@ class Solver final : public Simulation {
     const std::size_t n = ps_.size();
     const std::uint32_t* __restrict list = cells_.list();
     const std::size_t* __restrict start = cells_.starts();
+    const std::size_t* __restrict stop = cells_.stops();
     simd::PairReal* __restrict pf = pf_.data();
     double* __restrict rho_new = rho_new_.data();
     const unsigned char* __restrict kind = kind_.data();
@@ -605,7 +604,7 @@ class Solver final : public Simulation {
         Vec xi[D];
         for (int d = 0; d < D; ++d) xi[d] = Vec::all(x[d][i]);
         Vec wsum = zero;
-        for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
+        for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
           const std::uint32_t* j = list + k;
           Vec dx[D];
           for (int d = 0; d < D; ++d) dx[d] = xi[d] - Vec::gather(x[d], j);
@@ -639,6 +638,7 @@ class Solver final : public Simulation {
       const double w0 = kern.W(0.0);  // the self term (not in the list)
       const std::uint32_t* __restrict list = cells_.list();
       const std::size_t* __restrict start = cells_.starts();
+    const std::size_t* __restrict stop = cells_.stops();
       using simd::Vec;
       const Vec rc2 = Vec::all(rc_ * rc_), zero = Vec::zero();
 #pragma omp parallel for schedule(static)
@@ -646,7 +646,7 @@ class Solver final : public Simulation {
         if (kind_[i] != 0) continue;
         Vec s = zero, sv = zero, xi[D];
         for (int d = 0; d < D; ++d) xi[d] = Vec::all(x_[d][i]);
-        for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
+        for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
           const std::uint32_t* j = list + k;
           Vec dx[D];
           for (int d = 0; d < D; ++d) dx[d] = xi[d] - Vec::gather(x_[d], j);
@@ -737,6 +737,7 @@ class Solver final : public Simulation {
     }
     const std::uint32_t* __restrict list = cells_.list();
     const std::size_t* __restrict start = cells_.starts();
+    const std::size_t* __restrict stop = cells_.stops();
     const simd::PairReal* __restrict pf = pf_.data();
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
@@ -748,7 +749,7 @@ class Solver final : public Simulation {
         ui[d] = Vec::all(vt_[d] ? vt_[d][i] : v_[d][i]);
       }
       const Vec pi = Vec::all(p_field_[i]), eta2 = Vec::all(0.01 * h * h);
-      for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
+      for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
         Vec q[2 * D + 2];
         pk.load(list + k, q);
         Vec dx[D];
@@ -838,6 +839,7 @@ class Solver final : public Simulation {
     const Kern kern(h);
     const std::uint32_t* __restrict list = cells_.list();
     const std::size_t* __restrict start = cells_.starts();
+    const std::size_t* __restrict stop = cells_.stops();
     using simd::Vec;
     const Vec rc2 = Vec::all(rc_ * rc_), zero = Vec::zero();
 #pragma omp parallel for schedule(static)
@@ -846,7 +848,7 @@ class Solver final : public Simulation {
       // Wall rows hold fluid neighbours only (and padding j = i, masked out).
       Vec vsw = zero, vsp = zero, vsrg = zero, vsv[D], xi[D];
       for (int d = 0; d < D; ++d) { vsv[d] = zero; xi[d] = Vec::all(x_[d][i]); }
-      for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
+      for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
         const std::uint32_t* j = list + k;
         Vec dx[D];
         for (int d = 0; d < D; ++d) dx[d] = xi[d] - Vec::gather(x_[d], j);
@@ -914,6 +916,7 @@ class Solver final : public Simulation {
     const double nu = p_.nu, pb = p_.p_tvf;
     const std::uint32_t* __restrict list = cells_.list();
     const std::size_t* __restrict start = cells_.starts();
+    const std::size_t* __restrict stop = cells_.stops();
     const simd::PairReal* __restrict pf = pf_.data();
     const auto& pk = tvf_pack_;
     double vmax = 0, amax = 0;
@@ -929,7 +932,7 @@ class Solver final : public Simulation {
         xi[d] = Vec::all(x_[d][i]); vi[d] = Vec::all(v_[d][i]); Bi[d] = Vec::all(rho_i * (vt_[d][i] - v_[d][i]));
         acc[d] = Vec::zero(); tacc[d] = Vec::zero();
       }
-      for (std::size_t k = start[i]; k < start[i + 1]; k += simd::kLanes) {
+      for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
         Vec q[3 * D + 3];
         pk.load(list + k, q);
         Vec dx[D];
