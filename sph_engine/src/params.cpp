@@ -69,6 +69,7 @@ Params Params::from_case(const CaseFile& cf) {
   if (p.alpha_av > 0 && p.momentum != MomentumMode::StressMorris)
     cf.fail("fluid.artificial_viscosity", "artificial viscosity needs sph.momentum = \"stress_morris\"");
   p.skin = cf.get_float("sph.neighbour_skin") * p.h;
+  p.store_pair_gradients = cf.get_string("sph.pair_gradients") == "stored";
 
   p.t_end = cf.get_float("time.end");
   p.cfl = cf.get_float("time.cfl");

@@ -1,6 +1,7 @@
 #include "sphdem/sph/runner.hpp"
 
 #include <omp.h>
+#include <sys/resource.h>
 
 #include <chrono>
 #include <cmath>
@@ -277,6 +278,25 @@ RunSummary run(Simulation& sim, const RunOptions& opt, std::ostream& log) {
       log << "sph: " << s.checkpoints << " checkpoint(s), last " << s.last_checkpoint << " (" << std::setprecision(3)
           << s.checkpoint_bytes / 1e6 << " MB; " << s.checkpoint_seconds << " s writing in all)\n"
           << std::defaultfloat;
+    {
+      // Memory: the solver's parts, the last-good-state copy, and the process's peak.
+      std::size_t total = 0;
+      std::ostringstream parts;
+      const double np = static_cast<double>(std::max<std::size_t>(sim.particles().size(), 1));
+      auto add = [&](const std::string& what, std::size_t b) {
+        total += b;
+        parts << (parts.tellp() > 0 ? ", " : "") << what << " " << std::llround(static_cast<double>(b) / np);
+      };
+      for (const auto& it : sim.memory_usage()) add(it.what, it.bytes);
+      std::size_t lg = 0;
+      for (const auto& f : last_good.fields()) lg += f.data.capacity() * sizeof(double);
+      if (lg > 0) add("last good state", lg);
+      rusage ru{};
+      getrusage(RUSAGE_SELF, &ru);
+      log << "sph: memory: " << std::setprecision(4) << static_cast<double>(total) / np << " B per particle ("
+          << parts.str() << "); " << static_cast<double>(total) / 1048576.0 << " MiB in all, peak resident "
+          << static_cast<double>(ru.ru_maxrss) / 1024.0 << " MiB\n" << std::defaultfloat;
+    }
     log << "sph: " << st.list_builds << " neighbour-list builds (every " << std::setprecision(3)
           << static_cast<double>(s.steps) / std::max<long>(st.list_builds, 1) << " steps on average), "
           << st.pairs_per_step << " list entries per step\n" << std::defaultfloat;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "sphdem/sph/case_file.hpp"
 #include "sphdem/sph/simulation.hpp"
@@ -141,5 +142,47 @@ TEST(Solver, BlowUpIsDetectedAndNamed) {
     EXPECT_TRUE(m.find("left the domain") != std::string::npos || m.find("density") != std::string::npos) << m;
     EXPECT_NE(m.find("particle "), std::string::npos) << m;
     EXPECT_NE(m.find("step "), std::string::npos) << m;
+  }
+}
+
+// sph.pair_gradients = "recomputed" computes F in each loop in double instead of loading the
+// single-precision value: the runs agree to the single-precision rounding of F (relative 6e-8,
+// amplified over 60 steps), for every momentum and density scheme, with walls and periodic.
+TEST(Solver, RecomputedPairGradientsAgreeWithStoredOnes) {
+  const std::vector<std::pair<const char*, std::vector<std::string>>> variants = {
+      {kBox, {"sph.pressure=\"edac\"", "walls.velocity={ y_max = [0.01, 0.0] }"}},
+      {kBox, {"sph.momentum=\"stress_morris\"", "sph.density=\"continuity\"", "walls.velocity={ y_max = [0.01, 0.0] }"}},
+      {kPeriodic, {"sph.density=\"normalised_summation\""}},
+      {kPeriodic, {"sph.momentum=\"stress_morris\""}}};
+  for (const auto& [text, sets] : variants) {
+    auto a = make(text, sets);
+    auto sets_b = sets;
+    sets_b.push_back("sph.pair_gradients=\"recomputed\"");
+    auto b = make(text, sets_b);
+    for (int s = 0; s < 60; ++s) {  // the same dt for both (it depends on the state)
+      const double dt = 0.5 * a->stable_dt();
+      a->step(dt);
+      b->step(dt);
+    }
+    ASSERT_EQ(a->step_count(), b->step_count());
+    const auto& pa = a->particles();
+    const auto& pb = b->particles();
+    double vmax = 0, dv = 0, dx = 0;
+    for (int d = 0; d < 2; ++d) {
+      const double *va = pa.ptr("velocity", d), *vb = pb.ptr("velocity", d);
+      const double *xa = pa.ptr("position", d), *xb = pb.ptr("position", d);
+      for (std::size_t i = 0; i < pa.size(); ++i) {
+        vmax = std::max(vmax, std::abs(va[i]));
+        dv = std::max(dv, std::abs(va[i] - vb[i]));
+        dx = std::max(dx, std::abs(xa[i] - xb[i]));
+      }
+    }
+    const std::string what = sets.empty() ? "" : sets[0];
+    EXPECT_GT(vmax, 0.0) << what;
+    EXPECT_LT(dv, 1e-6 * vmax) << what;
+    EXPECT_GT(dv, 0.0) << what << ": the two modes must differ (by rounding), or the key does nothing";
+    std::printf("%s: max |dv| = %.3g of max |v|, max |dx| = %.3g m\n", what.c_str(), dv / vmax, dx);
+    EXPECT_LT(dx, 1e-9) << what << " (m; spacing 5e-4 m)";
+    EXPECT_EQ(a->time(), b->time()) << what;
   }
 }

@@ -171,21 +171,23 @@ class CellList {
     }
     std::vector<std::size_t> need(static_cast<std::size_t>(nt), 0);
     for (int attempt = 0;; ++attempt) {
-      // Regions: the last build's use plus 5 % and a fixed margin, or a first guess from the
-      // candidates of the 5^D cells (an upper bound of the hits).
+      // Regions: the last build's use plus a margin, kept while it lasts. With no earlier build
+      // (or after an overflow) the regions are sized by an exact count of the rows.
       std::vector<std::size_t> off(static_cast<std::size_t>(nt) + 1, 0);
       for (int t = 0; t < nt; ++t) {
-        const std::size_t b = n * t / nt, e = n * (t + 1) / nt;
         std::size_t cap;
-        if (attempt > 0) cap = need[t] + need[t] / 8 + 4096;
-        else if (region_used_[t] > 0 && region_cap_[t] >= region_used_[t] + region_used_[t] / 40 + pad * 16)
+        if (attempt > 0) cap = need[t] + need[t] / 16 + 1024;
+        else if (region_used_[t] > 0 && region_cap_[t] >= region_used_[t] + region_used_[t] / 40 + 256 &&
+                 region_cap_[t] <= 2 * region_used_[t] + 4096)
           cap = region_cap_[t];
-        else if (region_used_[t] > 0) cap = region_used_[t] + region_used_[t] / 20 + 4096;
-        else cap = guess_entries(b, e, pad);
+        else if (region_used_[t] > 0) cap = region_used_[t] + region_used_[t] / 16 + 1024;
+        else cap = 0;  // count first
         region_cap_[t] = cap;
         off[t + 1] = off[t] + cap;
       }
-      if (list_.size() < off[nt] + simd::kLanes) list_.resize(off[nt] + simd::kLanes);
+      const std::size_t want = off[nt] + simd::kLanes;
+      if (list_.size() < want) list_.resize(want);
+      else if (list_.size() > want + want / 4) { list_.resize(want); list_.shrink_to_fit(); }
       bool overflow = false;
 #pragma omp parallel num_threads(nt) reduction(|| : overflow)
       {
@@ -197,20 +199,18 @@ class CellList {
         std::uint32_t* o = list_.data() + off[tid];
         const std::size_t cap = region_cap_[tid];
         std::size_t cnt = 0;
+        std::vector<std::uint32_t> scratch;
         for (std::size_t i = b; i < e; ++i) {
           std::array<std::size_t, kMaxCells> cells;
           const int nc = cells_around(cell_coords(cell_of_[i]), cells);
           std::size_t cand = 0;
           for (int q = 0; q < nc; ++q) cand += cell_start_[cells[q] + 1] - cell_start_[cells[q]];
-          if (cnt + cand + pad + simd::kLanes > cap) {  // the compaction stores whole vectors
-            // Out of room: count the rest of the block without writing, for the retry.
-            overflow = true;
-            for (std::size_t i2 = i; i2 < e; ++i2) {
-              const int nc2 = cells_around(cell_coords(cell_of_[i2]), cells);
-              for (int q = 0; q < nc2; ++q) cnt += cell_start_[cells[q] + 1] - cell_start_[cells[q]];
-              cnt += pad;
-            }
-            break;
+          if (!overflow && cnt + cand + pad + simd::kLanes > cap) overflow = true;  // stores whole vectors
+          if (overflow) {
+            // Out of room: count the rest of the block exactly (rows into a scratch buffer).
+            if (scratch.size() < cand + pad + simd::kLanes) scratch.resize(cand + pad + simd::kLanes);
+            cnt += row(i, x, keep, pad, cells, nc, scratch.data(), 0);
+            continue;
           }
           start_[i] = off[tid] + cnt;
           cnt = row(i, x, keep, pad, cells, nc, o, cnt);
@@ -282,18 +282,6 @@ class CellList {
     std::array<int, D> ci;
     for (int d = 0; d < D; ++d) { ci[d] = static_cast<int>(c % nc_[d]); c /= nc_[d]; }
     return ci;
-  }
-
-  // First guess of a region's size: every candidate of every row (an upper bound).
-  std::size_t guess_entries(std::size_t b, std::size_t e, std::size_t pad) const {
-    std::size_t sum = 0;
-    std::array<std::size_t, kMaxCells> cells;
-    for (std::size_t i = b; i < e; ++i) {
-      const int nc = cells_around(cell_coords(cell_of_[i]), cells);
-      for (int q = 0; q < nc; ++q) sum += cell_start_[cells[q] + 1] - cell_start_[cells[q]];
-      sum += pad;
-    }
-    return sum + 1024;
   }
 
   // The row of particle i, written at o[cnt...]; returns the new count. Candidates in runs of

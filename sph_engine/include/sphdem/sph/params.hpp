@@ -39,6 +39,7 @@ struct Params {
   bool edac = false;            // pressure from the EDAC equation instead of the EOS
   double edac_alpha = 0.5;      // -
   double skin = 0.0;             // m, Verlet skin of the neighbour lists
+  bool store_pair_gradients = true;  // false: every pair loop computes its own F
   // time
   double t_end = 1.0, cfl = 0.25, visc_number = 0.125, force_number = 0.25, dt_max = 0.0;
   std::array<double, 3> gravity{};

@@ -273,6 +273,12 @@ class Packed {
     for (int r = 0; r < kRest; ++r) out[4 * kBlocks + r] = Vec::gather(rest_[r].data(), j);
   }
 
+  std::size_t bytes() const {
+    std::size_t b = blocks_.capacity() * sizeof(double);
+    for (auto& r : rest_) b += r.capacity() * sizeof(double);
+    return b;
+  }
+
  private:
   std::vector<double> blocks_;
   std::array<std::vector<double>, kRest> rest_;

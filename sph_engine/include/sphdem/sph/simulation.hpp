@@ -60,6 +60,12 @@ struct SolverState {
   RunStats stats;
 };
 
+// Bytes held by one part of the solver's state (memory reports).
+struct MemoryItem {
+  std::string what;
+  std::size_t bytes = 0;
+};
+
 class Simulation {
  public:
   virtual ~Simulation() = default;
@@ -85,6 +91,9 @@ class Simulation {
   // from s.list_positions, as it was built then.
   virtual SolverState solver_state() const = 0;
   virtual void restore_state(const SolverState& s) = 0;
+
+  // What the solver holds in memory, by part (allocated capacity, bytes).
+  virtual std::vector<MemoryItem> memory_usage() const = 0;
 
   // Coupling API.
   virtual void sample(const double* points, std::size_t n, FluidSample* out) const = 0;

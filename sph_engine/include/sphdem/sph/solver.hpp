@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -33,7 +34,7 @@ class Solver final : public Simulation {
   using Kern = KernelT<D>;
 
  public:
-  explicit Solver(const Params& p) : p_(p) {
+  explicit Solver(const Params& p) : p_(p), kern_(p.h) {
     declare_fields();
     build_lattice();
     typename CellList<D>::Box box;
@@ -320,6 +321,19 @@ class Solver final : public Simulation {
     cells_.bin(xb, n);
     build_pair_list(xb);
   }
+  std::vector<MemoryItem> memory_usage() const override {
+    std::vector<MemoryItem> m;
+    std::size_t fields = 0;
+    for (const auto& f : ps_.fields()) fields += f.data.capacity() * sizeof(double);
+    m.push_back({"particle fields", fields});
+    m.push_back({"neighbour list and cells", cells_.bytes()});
+    m.push_back({"pair kernel gradients", pf_.capacity() * sizeof(simd::PairReal)});
+    m.push_back({"neighbour records", tvf_pack_.bytes() + edac_pack_.bytes()});
+    std::size_t work = rho_new_.capacity() * sizeof(double) + kind_.capacity();
+    for (const auto& xb : x_built_) work += xb.capacity() * sizeof(double);
+    m.push_back({"work arrays", work});
+    return m;
+  }
   std::vector<double> fluid_positions() const override {
     std::vector<double> r;
     r.reserve(3 * n_fluid_);
@@ -570,15 +584,20 @@ class Solver final : public Simulation {
   // per step and shared by the rate and force loops (zero beyond the support). Wall rows and
   // the normalised density compute their W where they use it, so no W is stored.
   void pair_kernels() {
-    const std::size_t np = cells_.extent();
-    if (pf_.size() < np) pf_.resize(np);
+    const std::size_t np = inline_f_ ? 0 : cells_.extent();
+    if (pf_.size() < np || pf_.size() > np + np / 4) { pf_.resize(np); pf_.shrink_to_fit(); }
     rho_new_.resize(ps_.size());
     // The plain summation density is summed here, on the fly.
     const bool sum = p_.density == DensityMode::Summation;
-    if (periodic_) sum ? pair_kernels_impl<true, true>() : pair_kernels_impl<true, false>();
-    else sum ? pair_kernels_impl<false, true>() : pair_kernels_impl<false, false>();
+    if (inline_f_) {
+      if (!sum) return;
+      periodic_ ? pair_kernels_impl<true, true, false>() : pair_kernels_impl<false, true, false>();
+      return;
+    }
+    if (periodic_) sum ? pair_kernels_impl<true, true, true>() : pair_kernels_impl<true, false, true>();
+    else sum ? pair_kernels_impl<false, true, true>() : pair_kernels_impl<false, false, true>();
   }
-  template <bool Periodic, bool Sum>
+  template <bool Periodic, bool Sum, bool Store>
   void pair_kernels_impl() {
     using simd::Vec;
     const std::size_t n = ps_.size();
@@ -616,10 +635,24 @@ class Solver final : public Simulation {
           // Padding entries (j = i) and entries beyond the support are exact zeros.
           const simd::Mask in = (r2 < rc2) & simd::index_ne(j, static_cast<std::uint32_t>(i));
           if constexpr (Sum) wsum += select(in, w, zero);
-          select(in, f, zero).store(pf + k);
+          if constexpr (Store) select(in, f, zero).store(pf + k);
         }
         if constexpr (Sum) rho_new[i] = m_[i] * (w0 + wsum.sum());
       }
+    }
+  }
+
+  // F of kLanes list entries: computed here from r^2 (InlineF), or loaded from pair_kernels'
+  // store. Inline, padding entries (r = 0) and entries beyond the support need no mask: the
+  // first multiply an exactly zero displacement in every pair term, the second have F = 0.
+  template <bool InlineF>
+  static simd::Vec pair_f(simd::Vec r2, const simd::PairReal* stored, const Kern& kern) {
+    if constexpr (InlineF) {
+      simd::Vec w, f;
+      kern.WF4(r2, w, f);
+      return f;
+    } else {
+      return simd::Vec::load(stored);
     }
   }
 
@@ -672,6 +705,7 @@ class Solver final : public Simulation {
     const std::size_t n = ps_.size();
     const double h = p_.h;
     const Kern kern(h);
+    const double rc2 = rc_ * rc_;
 
     std::array<const double*, D> adv;
     for (int d = 0; d < D; ++d) adv[d] = vt_[d] ? vt_[d] : v_[d];
@@ -686,10 +720,10 @@ class Solver final : public Simulation {
         if (j == i) continue;
         double dx[D];
         disp(i, j, dx);
-        const double F = pf_[k];
-        if (F == 0.0) continue;
         double r2 = 0, vdotx = 0;
         for (int d = 0; d < D; ++d) r2 += dx[d] * dx[d];
+        const double F = inline_f_ ? (r2 < rc2 ? kern.F(std::sqrt(r2)) : 0.0) : double(pf_[k]);
+        if (F == 0.0) continue;
         // Particles move with the transport velocity under TVF, so that is what compresses them.
         // Walls enter with their own velocity, not the no-slip mirror (Adami et al. 2012).
         if (kind_[j] == 0) for (int d = 0; d < D; ++d) vdotx += (adv[d][i] - adv[d][j]) * dx[d];
@@ -713,10 +747,10 @@ class Solver final : public Simulation {
   // divergence of the advection velocity (walls with their own velocity) and the Morris form of
   // the Laplacian, 2 sum_j V_j (p_i - p_j) F_ij r^2 / (r^2 + eta^2); nu_e = alpha h c0 / 8.
   void compute_pressure_rate() {
-    if (periodic_) pressure_rate_impl<true>();
-    else pressure_rate_impl<false>();
+    if (inline_f_) periodic_ ? pressure_rate_impl<true, true>() : pressure_rate_impl<false, true>();
+    else periodic_ ? pressure_rate_impl<true, false>() : pressure_rate_impl<false, false>();
   }
-  template <bool Periodic>
+  template <bool Periodic, bool InlineF>
   void pressure_rate_impl() {
     const std::size_t n = ps_.size();
     const double h = p_.h, c2 = p_.c0 * p_.c0;
@@ -749,6 +783,7 @@ class Solver final : public Simulation {
         ui[d] = Vec::all(vt_[d] ? vt_[d][i] : v_[d][i]);
       }
       const Vec pi = Vec::all(p_field_[i]), eta2 = Vec::all(0.01 * h * h);
+      [[maybe_unused]] const Kern kern = kern_;
       for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
         Vec q[2 * D + 2];
         pk.load(list + k, q);
@@ -757,10 +792,10 @@ class Solver final : public Simulation {
         if constexpr (Periodic) cells_.wrap_dx(dx);
         Vec vdotx = (ui[0] - q[D]) * dx[0];
         for (int d = 1; d < D; ++d) vdotx = fma(ui[d] - q[D + d], dx[d], vdotx);
-        const Vec Vj = q[2 * D], F = Vec::load(pf + k);
-        div = fma(Vj * vdotx, F, div);
         Vec r2 = dx[0] * dx[0];
         for (int d = 1; d < D; ++d) r2 = fma(dx[d], dx[d], r2);
+        const Vec Vj = q[2 * D], F = pair_f<InlineF>(r2, pf + k, kern);
+        div = fma(Vj * vdotx, F, div);
         // Morris's factor r^2 / (r^2 + eta^2) = 1 - eta^2 / (r^2 + eta^2), eta^2 = 0.01 h^2.
         const Vec morris = Vec::all(1.0) - eta2 * recip(r2 + eta2);
         lap = fma(Vj * (pi - q[2 * D + 1]), F * morris, lap);
@@ -905,12 +940,17 @@ class Solver final : public Simulation {
     }
     // An inviscid scene (nu = 0) compiles the viscous term out of the pair loop.
     const bool visc = p_.nu > 0;
-    if (periodic_) visc ? forces_tvf_loop<true, true>() : forces_tvf_loop<true, false>();
-    else visc ? forces_tvf_loop<false, true>() : forces_tvf_loop<false, false>();
+    if (inline_f_) {
+      if (periodic_) visc ? forces_tvf_loop<true, true, true>() : forces_tvf_loop<true, false, true>();
+      else visc ? forces_tvf_loop<false, true, true>() : forces_tvf_loop<false, false, true>();
+    } else {
+      if (periodic_) visc ? forces_tvf_loop<true, true, false>() : forces_tvf_loop<true, false, false>();
+      else visc ? forces_tvf_loop<false, true, false>() : forces_tvf_loop<false, false, false>();
+    }
   }
   // Branch-free pair loop: the padding entries (j = i) and entries beyond the support add exact
   // zeros (F = 0).
-  template <bool Periodic, bool Viscous>
+  template <bool Periodic, bool Viscous, bool InlineF>
   void forces_tvf_loop() {
     const std::size_t n = ps_.size();
     const double nu = p_.nu, pb = p_.p_tvf;
@@ -927,6 +967,7 @@ class Solver final : public Simulation {
       const double mi = m_[i], rho_i = rho_[i], Vi = mi / rho_i;
       const Vec rhoi = Vec::all(rho_i), pi = Vec::all(p_field_[i]), Vi2 = Vec::all(Vi * Vi);
       const Vec two_nu_rhoi = Vec::all(2.0 * nu * rho_i), half = Vec::all(0.5);
+      [[maybe_unused]] const Kern kern = kern_;
       Vec xi[D], vi[D], Bi[D], acc[D], tacc[D];
       for (int d = 0; d < D; ++d) {
         xi[d] = Vec::all(x_[d][i]); vi[d] = Vec::all(v_[d][i]); Bi[d] = Vec::all(rho_i * (vt_[d][i] - v_[d][i]));
@@ -939,7 +980,9 @@ class Solver final : public Simulation {
         for (int d = 0; d < D; ++d) dx[d] = xi[d] - q[d];
         if constexpr (Periodic) cells_.wrap_dx(dx);
         const Vec rhoj = q[3 * D], Vj = q[3 * D + 1];
-        const Vec vvF = fma(Vj, Vj, Vi2) * Vec::load(pf + k);
+        [[maybe_unused]] Vec r2;
+        if constexpr (InlineF) { r2 = dx[0] * dx[0]; for (int d = 1; d < D; ++d) r2 = fma(dx[d], dx[d], r2); }
+        const Vec vvF = fma(Vj, Vj, Vi2) * pair_f<InlineF>(r2, pf + k, kern);
         const Vec inv = recip(rhoi + rhoj);
         const Vec pij = fma(rhoj, pi, rhoi * q[3 * D + 2]) * inv;  // Adami (2013) eq. 14
         [[maybe_unused]] const Vec eta = Viscous ? two_nu_rhoi * rhoj * inv : Vec::zero();
@@ -983,6 +1026,7 @@ class Solver final : public Simulation {
     [[maybe_unused]] const double h = p_.h, nu = p_.nu, eta2 = 0.01 * h * h, alpha = p_.alpha_av, c0 = p_.c0;
 
     const Kern kern(h);
+    const double rc2 = rc_ * rc_;
     double vmax = 0, amax = 0;
 #pragma omp parallel for schedule(static) reduction(max : vmax, amax)
     for (std::size_t i = 0; i < n; ++i) {
@@ -994,13 +1038,13 @@ class Solver final : public Simulation {
         if (j == i) continue;
         double dx[D];
         disp(i, j, dx);
-        const double F = pf_[k];
-        if (F == 0.0) continue;
         double r2 = 0, vdotx = 0;
         for (int d = 0; d < D; ++d) {
           r2 += dx[d] * dx[d];
           vdotx += (v_[d][i] - v_[d][j]) * dx[d];
         }
+        const double F = inline_f_ ? (r2 < rc2 ? kern.F(std::sqrt(r2)) : 0.0) : double(pf_[k]);
+        if (F == 0.0) continue;
         const double rhoj = rho_[j], mj = m_[j];
         double press = Pi + p_field_[j] / (rhoj * rhoj);
         if constexpr (AV)
@@ -1068,6 +1112,7 @@ class Solver final : public Simulation {
 
   static constexpr std::size_t kRowPad = simd::kLanes;  // doubles per vector
   Params p_;
+  Kern kern_;  // copied into the pair loops (a local copy keeps its constants in registers)
   ParticleSet ps_;
   CellList<D> cells_;
   double rc_ = 0;
@@ -1087,6 +1132,7 @@ class Solver final : public Simulation {
   std::array<std::vector<double>, D> x_built_;
   std::array<double, D> wall_lo_{}, wall_hi_{};
   bool moving_walls_ = false;
+  bool inline_f_ = !p_.store_pair_gradients;  // sph.pair_gradients = "recomputed"
 };
 
 }  // namespace sphdem::sph
