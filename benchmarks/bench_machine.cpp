@@ -17,10 +17,35 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <ctime>
 #include <memory>
 #include <new>
 
 namespace {
+
+// The machine is shared: a repetition in which another process took a core from one of the
+// threads measures that process, not the CPU. Each thread adds up its own CPU time over the timed
+// regions; the counter "busy" = min over threads of thread CPU time / wall time lets
+// machine.py drop disturbed repetitions (it is about 1 when every thread had its core).
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+double wall_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+struct Busy {
+  double cpu[64] = {};  // per thread; the benchmarks use 1 and 2
+  double wall = 0;
+  void set(benchmark::State& state, int threads) const {
+    double m = 1e300;
+    for (int t = 0; t < threads; ++t) m = std::min(m, cpu[t]);
+    state.counters["busy"] = wall > 0 ? m / wall : 0.0;
+  }
+};
 
 // ---------------------------------------------------------------------------------------------
 // Peak FMA throughput.
@@ -89,13 +114,19 @@ template <class T, class Fn>
 void run_fma(benchmark::State& state, Fn fn, int lanes, T b, T c) {
   const int threads = static_cast<int>(state.range(0));
   const long iters = kFmaIters;
+  Busy busy;
   for (auto _ : state) {
+    const double w0 = wall_seconds();
 #pragma omp parallel num_threads(threads)
     {
+      const double c0 = thread_cpu_seconds();
       T r = fn(iters, b, c);
       benchmark::DoNotOptimize(r);
+      busy.cpu[omp_get_thread_num()] += thread_cpu_seconds() - c0;
     }
+    busy.wall += wall_seconds() - w0;
   }
+  busy.set(state, threads);
   const double flops = 2.0 * lanes * kChains * static_cast<double>(iters) * threads;
   state.counters["threads"] = threads;
   state.counters["FLOP/s"] =
@@ -127,7 +158,12 @@ __attribute__((noinline)) std::uint64_t add_chain(long trips, std::uint64_t x) {
 }
 void BM_ClockIntAddChain(benchmark::State& state) {
   std::uint64_t x = static_cast<std::uint64_t>(state.range(0));
+  Busy busy;
+  const double w0 = wall_seconds(), c0 = thread_cpu_seconds();
   for (auto _ : state) x = add_chain(kClockTrips, x);
+  busy.cpu[0] = thread_cpu_seconds() - c0;
+  busy.wall = wall_seconds() - w0;
+  busy.set(state, 1);
   benchmark::DoNotOptimize(x);
   state.counters["Hz"] =
       benchmark::Counter(100.0 * kClockTrips * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
@@ -147,7 +183,12 @@ __attribute__((noinline)) double vadd_chain(long trips, double v) {
 }
 void BM_VaddLatencyChain(benchmark::State& state) {
   double x = static_cast<double>(state.range(0));
+  Busy busy;
+  const double w0 = wall_seconds(), c0 = thread_cpu_seconds();
   for (auto _ : state) x = vadd_chain(kClockTrips / 4, x);
+  busy.cpu[0] = thread_cpu_seconds() - c0;
+  busy.wall = wall_seconds() - w0;
+  busy.set(state, 1);
   benchmark::DoNotOptimize(x);
   state.counters["adds/s"] = benchmark::Counter(100.0 * (kClockTrips / 4) * static_cast<double>(state.iterations()),
                                                 benchmark::Counter::kIsRate);
@@ -204,20 +245,28 @@ void run_stream(benchmark::State& state, Kernel kernel) {
   // About 64 MiB of traffic per benchmark iteration at the smallest size, at least one pass.
   const long passes = std::max<long>(1, static_cast<long>((64u << 20) / bytes));
   const double s = 0.5;
+  Busy busy;
   for (auto _ : state) {
+    const double w0 = wall_seconds();
 #pragma omp parallel num_threads(threads)
-    for (long p = 0; p < passes; ++p) {
-      if (kernel == Kernel::Copy) {
+    {
+      const double c0 = thread_cpu_seconds();
+      for (long p = 0; p < passes; ++p) {
+        if (kernel == Kernel::Copy) {
 #pragma omp for schedule(static) nowait
-        for (long i = 0; i < n; ++i) c[i] = a[i];
-      } else {
+          for (long i = 0; i < n; ++i) c[i] = a[i];
+        } else {
 #pragma omp for schedule(static) nowait
-        for (long i = 0; i < n; ++i) a[i] = b[i] + s * c[i];
+          for (long i = 0; i < n; ++i) a[i] = b[i] + s * c[i];
+        }
+        // Keeps the passes: without it the compiler may see that they all store the same values.
+        asm volatile("" ::: "memory");
       }
-      // Keeps the passes: without it the compiler may see that they all store the same values.
-      asm volatile("" ::: "memory");
+      busy.cpu[omp_get_thread_num()] += thread_cpu_seconds() - c0;
     }
+    busy.wall += wall_seconds() - w0;
   }
+  busy.set(state, threads);
   benchmark::DoNotOptimize(a[n / 2] + c[n / 3]);
   const double per_elem = kernel == Kernel::Copy ? 16.0 : 24.0;
   state.counters["threads"] = threads;
