@@ -533,10 +533,12 @@ class Solver final : public Simulation {
   }
 
   void wrap_periodic() {
+    const std::size_t n = ps_.size();
     for (int d = 0; d < D; ++d) {
       if (!p_.periodic[d]) continue;
       const double L = p_.hi[d] - p_.lo[d];
-      for (std::size_t i = 0; i < ps_.size(); ++i) {
+#pragma omp parallel for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
         double& q = x_[d][i];
         if (q < p_.lo[d]) q += L;
         else if (q >= p_.hi[d]) q -= L;
@@ -1074,7 +1076,26 @@ class Solver final : public Simulation {
   // Blow-up detection: non-finite values, density far from rest, particles leaving the domain.
   void check_state() const {
     const std::size_t n = ps_.size();
+    // A parallel scan for the first bad particle (the same one for any thread count), then the
+    // message from it alone.
+    std::size_t first_bad = n;
+#pragma omp parallel for schedule(static) reduction(min : first_bad)
     for (std::size_t i = 0; i < n; ++i) {
+      if (kind_[i] != 0 || i >= first_bad) continue;
+      bool ok = rho_[i] > 0.5 * p_.rho0 * frac_[i] && rho_[i] < 2.0 * p_.rho0;
+      for (int d = 0; d < D; ++d) {
+        ok = ok && std::isfinite(x_[d][i]) && std::isfinite(v_[d][i]);
+        if (!p_.periodic[d]) {
+          const double L = p_.hi[d] - p_.lo[d];
+          const double lo = p_.wall[2 * d] ? p_.lo[d] - p_.wall_layers * p_.dx : p_.lo[d] - L;
+          const double hi = p_.wall[2 * d + 1] ? p_.hi[d] + p_.wall_layers * p_.dx : p_.hi[d] + L;
+          ok = ok && x_[d][i] >= lo && x_[d][i] <= hi;
+        }
+      }
+      if (!ok) first_bad = std::min(first_bad, i);
+    }
+    if (first_bad == n) return;
+    for (std::size_t i = first_bad; i < n; ++i) {
       if (kind_[i] != 0) continue;
       const char* what = nullptr;
       double val = 0;
