@@ -99,16 +99,30 @@ def parse_output(text, where):
     }
 
 
+def machine_cpu_seconds():
+    """CPU seconds used on the whole machine so far (all CPUs, /proc/stat), counting the time the
+    hypervisor stole from this guest as used: both take cores from the benchmark."""
+    try:
+        with open("/proc/stat") as f:
+            v = [int(x) for x in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    # user nice system idle iowait irq softirq steal
+    return (v[0] + v[1] + v[2] + v[5] + v[6] + (v[7] if len(v) > 7 else 0)) / os.sysconf("SC_CLK_TCK")
+
+
 def run_child(cmd, env, log_path):
-    """Runs cmd, output to log_path; returns (exit code, wall s, user+sys CPU s, peak RSS bytes).
-    os.wait4 gives this child's own rusage (RUSAGE_CHILDREN's ru_maxrss is a maximum over all
-    children so far, not a per-run figure)."""
+    """Runs cmd, output to log_path; returns (exit code, wall s, user+sys CPU s, peak RSS bytes,
+    cores used by other work meanwhile). os.wait4 gives this child's own rusage
+    (RUSAGE_CHILDREN's ru_maxrss is a maximum over all children so far, not a per-run figure)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    m0 = machine_cpu_seconds()
     with open(log_path, "w") as log:
         t0 = time.perf_counter()
         p = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)
         _, status, ru = os.wait4(p.pid, 0)
         wall = time.perf_counter() - t0
+    m1 = machine_cpu_seconds()
     p.returncode = os.waitstatus_to_exitcode(status)  # so that Popen does not wait again
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = ru.ru_utime + ru.ru_stime
@@ -117,7 +131,9 @@ def run_child(cmd, env, log_path):
     if abs(cpu_delta - cpu) > 0.05 * max(cpu, 0.1):
         print(f"scaling.py: note: CPU time of wait4 ({cpu:.3f} s) and RUSAGE_CHILDREN delta ({cpu_delta:.3f} s) "
               f"differ", file=sys.stderr)
-    return p.returncode, wall, cpu, ru.ru_maxrss * 1024  # ru_maxrss is in KiB on Linux
+    # Other processes' CPU time over the run, in cores (this script's own is negligible: it waits).
+    others = max(0.0, (m1 - m0 - cpu) / wall) if m0 is not None and m1 is not None and wall > 0 else float("nan")
+    return p.returncode, wall, cpu, ru.ru_maxrss * 1024, others  # ru_maxrss is in KiB on Linux
 
 
 def one_run(sph, case, n_side, threads, steps, tmp, extra=()):
@@ -132,7 +148,7 @@ def one_run(sph, case, n_side, threads, steps, tmp, extra=()):
            "--set", "output.log_interval=0", *extra]
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     log_path = out + ".log"
-    rc, wall, cpu, rss = run_child(cmd, env, log_path)
+    rc, wall, cpu, rss, others = run_child(cmd, env, log_path)
     with open(log_path) as f:
         text = f.read()
     shutil.rmtree(out, ignore_errors=True)
@@ -141,7 +157,7 @@ def one_run(sph, case, n_side, threads, steps, tmp, extra=()):
         raise RuntimeError(f"{shlex.join(cmd)} (OMP_NUM_THREADS={threads}) exited with {rc}:\n{tail}")
     r = parse_output(text, f"{case} N={n_side} threads={threads}")
     r.update(case=case, dim=CASES[case][1], n_side=n_side, threads=threads, spacing=spacing, dt=dt,
-             child_wall_s=wall, child_cpu_s=cpu, peak_rss=rss, cmd=cmd)
+             child_wall_s=wall, child_cpu_s=cpu, peak_rss=rss, others_cores=others, cmd=cmd)
     n = r["fluid"] + r["wall"]
     r["particles"] = n
     ps = n * r["steps"]
@@ -286,6 +302,8 @@ def main():
     ap.add_argument("--out", default=None,
                     help="output stem (default benchmarks/results/scaling, --quick: .../scaling_quick)")
     ap.add_argument("--repeat", type=int, default=1, help="runs of every size, the fastest kept (default 1)")
+    ap.add_argument("--retries", type=int, default=2,
+                    help="extra runs of a size while its runs are disturbed by other work (default 2)")
     ap.add_argument("--note", default="", help="text for the CSV header, e.g. which engine was built")
     ap.add_argument("--memory-run", action="store_true",
                     help="only the 2 M particle 3D box: peak RSS against 4 GiB")
@@ -307,6 +325,8 @@ def main():
         die(f"--threads {args.threads!r}: expected comma-separated integers, e.g. 1,2")
     if args.repeat < 1:
         die(f"--repeat {args.repeat}: expected at least 1")
+    if args.retries < 0:
+        die(f"--retries {args.retries}: expected 0 or more")
     if any(t < 1 for t in threads):
         die(f"--threads {args.threads!r}: thread counts must be at least 1")
     cases = args.cases.split(",")
@@ -334,17 +354,24 @@ def main():
                 n_side = lattice_n(case, target)
                 steps = steps_for(n_side ** CASES[case][1], args.quick)
                 for t in threads:
-                    # Best of --repeat runs: on a shared machine the fastest is the least disturbed.
+                    # Best of --repeat runs; a run during which other work took more than a tenth
+                    # of the cores this one did not use is disturbed and is run again, up to
+                    # --retries times (an undisturbed run beats any disturbed one).
                     best = None
-                    for _ in range(args.repeat):
+                    runs = 0
+                    while runs < args.repeat or (best["disturbed"] and runs < args.repeat + args.retries):
                         load = os.getloadavg()[0]
                         try:
                             r = one_run(args.sph, case, n_side, t, steps, tmp)
                         except RuntimeError as e:
                             die(str(e))
+                        runs += 1
                         r["load"] = load
-                        if best is None or r["ns_per_pstep"] < best["ns_per_pstep"]:
+                        spare = max(0, (os.cpu_count() or 1) - t)
+                        r["disturbed"] = not (r["others_cores"] <= spare + 0.1)
+                        if best is None or (r["disturbed"], r["ns_per_pstep"]) < (best["disturbed"], best["ns_per_pstep"]):
                             best = r
+                    best["runs"] = runs
                     r = best
                     rows.append(r)
                     ph = ", ".join(f"{k} {v:.3g}" for k, v in r["phases"].items())
@@ -352,7 +379,8 @@ def main():
                           f"{r['ns_per_pstep']:7.1f} ns/particle-step in the steps "
                           f"({r['prog_ns_per_pstep']:.1f} with snapshots, {r['cpu_ns_per_pstep']:.1f} CPU), "
                           f"peak RSS {r['peak_rss'] / 2**20:.1f} MiB = {r['bytes_per_particle']:.0f} B/particle "
-                          f"[{ph} s]", flush=True)
+                          f"[{ph} s]; other work {r['others_cores']:.2f} cores"
+                          + (" DISTURBED" if r["disturbed"] else "") + f" ({r['runs']} run(s))", flush=True)
     load1 = os.getloadavg()
     elapsed = time.time() - t_start
 
@@ -371,7 +399,7 @@ def main():
                 phase_names.append(k)
     cols = ["case", "dim", "threads", "n_side", "fluid", "wall", "particles", "steps", "dt_s", "step_s",
             "ns_per_pstep", "prog_wall_s", "prog_ns_per_pstep", "child_wall_s", "child_cpu_s", "cpu_ns_per_pstep",
-            "peak_rss_bytes", "bytes_per_particle", "pairs_per_particle", "list_builds", "load_avg_1min"] + \
+            "peak_rss_bytes", "bytes_per_particle", "pairs_per_particle", "list_builds", "load_avg_1min", "others_cores", "disturbed", "runs"] + \
            [f"{k}_s" for k in phase_names]
     argv = " ".join(shlex.quote(a) for a in sys.argv[1:])
     csv = stem + ".csv"
@@ -384,7 +412,10 @@ def main():
         f.write("# ns_per_pstep: sum of the phase times of the 'sph: done:' line / (particles x steps), "
                 "particles = fluid + wall; prog_*: the program's wall time, which includes the initial and "
                 "the end snapshot; child_*: as seen from the script, with start-up and set-up; load_avg_1min: "
-                f"of the machine at the start of the run; best of {args.repeat} run(s) per row\n")
+                f"of the machine at the start of the run; others_cores: CPU time of all other work on the machine "
+                f"during the run (/proc/stat, with steal) / wall time; disturbed = 1 when that exceeded the cores "
+                f"the run left free by more than 0.1; best of {args.repeat} run(s) per row (+ up to "
+                f"{args.retries} more while disturbed), undisturbed first; runs: how many were made\n")
         f.write("# peak_rss_bytes: ru_maxrss of the child (os.wait4); bytes_per_particle = peak RSS / particles, "
                 "including the program's fixed overhead. Fits peak RSS = a + b particles (least squares over "
                 "the sizes):\n")
@@ -397,7 +428,8 @@ def main():
                     f"{r['prog_wall_s']:.4g}", f"{r['prog_ns_per_pstep']:.4g}", f"{r['child_wall_s']:.4g}",
                     f"{r['child_cpu_s']:.4g}", f"{r['cpu_ns_per_pstep']:.4g}", r["peak_rss"],
                     f"{r['bytes_per_particle']:.1f}", f"{r['pairs_per_step'] / r['particles']:.2f}",
-                    r["list_builds"], f"{r['load']:.2f}"] + [f"{r['phases'].get(k, float('nan')):.4g}" for k in phase_names]
+                    r["list_builds"], f"{r['load']:.2f}", f"{r['others_cores']:.2f}", int(r["disturbed"]),
+                    r["runs"]] + [f"{r['phases'].get(k, float('nan')):.4g}" for k in phase_names]
             f.write(",".join(str(v) for v in vals) + "\n")
     png = stem + ".png"
     plot(rows, png, "SPH step time per particle-step" + (" (quick)" if args.quick else ""))
