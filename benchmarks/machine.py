@@ -147,7 +147,7 @@ def main():
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     argv = " ".join(shlex.quote(a) for a in sys.argv[1:])
     with open(args.out, "w") as f:
-        f.write(f"# command: python3 benchmarks/machine.py {argv}".rstrip() + "\n")
+        f.write(f"# command: /usr/bin/python3 benchmarks/machine.py {argv}".rstrip() + "\n")
         f.write(f"# runs: {shlex.join([os.path.basename(cmd[0])] + cmd[1:4])}; best = highest rate of "
                 f"{args.repetitions} repetitions, median beside it\n")
         f.write(f"# cpu: {cpu_model()}, {os.cpu_count()} logical CPUs; {time.strftime('%Y-%m-%d %H:%M %Z')}; "

@@ -247,6 +247,7 @@ def memory_run(args):
 
 
 def plot(rows, png, title):
+    """Log-log step time per particle-step and peak RSS per particle against particles."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -255,6 +256,7 @@ def plot(rows, png, title):
     styles = {("cavity2d", 1): ("C0", "o", "-"), ("cavity2d", 2): ("C0", "s", "--"),
               ("box3d", 1): ("C3", "o", "-"), ("box3d", 2): ("C3", "s", "--")}
     allv = []
+    any_disturbed = False
     for (case, threads), (col, mk, ls) in styles.items():
         sel = sorted((r for r in rows if r["case"] == case and r["threads"] == threads), key=lambda r: r["particles"])
         if not sel:
@@ -264,6 +266,12 @@ def plot(rows, png, title):
         allv += y
         name = "2D cavity" if case == "cavity2d" else "3D periodic box"
         ax.plot(x, y, color=col, marker=mk, ls=ls, label=f"{name}, {threads} thread{'s' if threads > 1 else ''}")
+        # Runs disturbed by other work on the machine: open markers.
+        dx = [r["particles"] for r in sel if r["disturbed"]]
+        dy = [r["ns_per_pstep"] for r in sel if r["disturbed"]]
+        if dx:
+            ax.plot(dx, dy, ls="none", marker=mk, ms=9, mfc="white", mec=col)
+            any_disturbed = True
         if threads == 1:
             ax2.plot(x, [r["bytes_per_particle"] for r in sel], color=col, marker=mk, ls=ls, label=name)
             _, b = fit_linear(x, [r["peak_rss"] for r in sel])
@@ -279,6 +287,8 @@ def plot(rows, png, title):
         a.set_xlabel("particles (fluid + wall)")
         a.grid(True, which="both", alpha=0.3)
     ax.set_ylabel("step time per particle-step [ns]")
+    if any_disturbed:
+        ax.plot([], [], ls="none", marker="o", mfc="white", mec="0.3", label="disturbed by other work")
     ax.set_title(title)
     ax.legend(fontsize=8)
     ax2.set_ylabel("peak RSS / particles [B] (incl. fixed overhead)")
@@ -404,7 +414,7 @@ def main():
     argv = " ".join(shlex.quote(a) for a in sys.argv[1:])
     csv = stem + ".csv"
     with open(csv, "w") as f:
-        f.write(f"# command: python3 benchmarks/scaling.py {argv}".rstrip() + "\n")
+        f.write(f"# command: /usr/bin/python3 benchmarks/scaling.py {argv}".rstrip() + "\n")
         f.write(f"# sph: {args.sph}; repository HEAD {git_head()}"
                 + (f"; {args.note}" if args.note else "") + "\n")
         f.write(f"# {time.strftime('%Y-%m-%d %H:%M %Z')}, {os.cpu_count()} CPUs, load average {load0[0]:.2f} "
