@@ -177,22 +177,12 @@ inline int compress_store(const std::uint32_t* j, unsigned bits, std::uint32_t* 
   _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm_shuffle_epi8(v, c));
   return __builtin_popcount(bits & 15u);
 }
-// 1/sqrt(a) for a > 0: the single-precision estimate (relative error below 4e-4) refined by
-// three Newton steps in double, each squaring the error, to round-off (about 1 ulp); about
-// half the cost of sqrt and a division.
-inline Vec rsqrt(Vec a) {
-  Vec y = _mm256_cvtps_pd(_mm_rsqrt_ps(_mm256_cvtpd_ps(a.v)));
-  const Vec ha = Vec::all(0.5) * a, c = Vec::all(1.5);
-  for (int it = 0; it < 3; ++it) y = y * (c - ha * y * y);
-  return y;
-}
-// 1/a for finite a != 0 within the single-precision range, likewise: estimate plus three
-// Newton steps y (2 - a y).
-inline Vec recip(Vec a) {
-  Vec y = _mm256_cvtps_pd(_mm_rcp_ps(_mm256_cvtpd_ps(a.v)));
-  for (int it = 0; it < 3; ++it) y = y * _mm256_fnmadd_pd(a.v, y.v, _mm256_set1_pd(2.0));
-  return y;
-}
+// 1/sqrt(a) and 1/a with the hardware square root and division. AVX2 has no double-precision
+// estimate: the single-precision one plus three Newton steps in double was measured 1.3x (2D)
+// to 1.2x (3D) slower in the momentum loop on Zen 3, whose divider runs beside the FMA pipes
+// (docs/performance.md, "What made it faster").
+inline Vec rsqrt(Vec a) { return _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_sqrt_pd(a.v)); }
+inline Vec recip(Vec a) { return _mm256_div_pd(_mm256_set1_pd(1.0), a.v); }
 // Four consecutive doubles at p[l] for each lane l, transposed: c[f] holds field f of the
 // records.
 inline void load_transposed(const double* const p[kLanes], Vec* c) {

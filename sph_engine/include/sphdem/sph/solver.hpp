@@ -54,6 +54,19 @@ class Solver final : public Simulation {
     compute_forces();
   }
 
+  // Single phases on the current state, for the pair-loop benchmarks (benchmarks/bench_sph.cpp,
+  // roofline); not part of the Simulation interface and not a way to advance a run.
+  void bench_pair_kernels() { pair_kernels(); }
+  void bench_pressure_rate() { compute_pressure_rate(); }
+  void bench_forces() { compute_forces(); }
+  // List entries in the rows the fluid loops run over (wall rows excluded).
+  std::size_t fluid_row_entries() const {
+    std::size_t e = 0;
+    for (std::size_t i = 0; i < ps_.size(); ++i)
+      if (kind_[i] == 0) e += cells_.end(i) - cells_.begin(i);
+    return e;
+  }
+
   const Params& params() const override { return p_; }
   int dimension() const override { return D; }
   ParticleSet& particles() override { return ps_; }
@@ -934,7 +947,7 @@ class Solver final : public Simulation {
       for (int d = 0; d < D; ++d) {
         pk.set(i, d, x_[d][i]);
         pk.set(i, D + d, v_[d][i]);
-        pk.set(i, 2 * D + d, kind_[i] == 0 ? rho_[i] * (vt_[d][i] - v_[d][i]) : 0.0);
+        pk.set(i, 2 * D + d, kind_[i] == 0 ? 0.5 * rho_[i] * (vt_[d][i] - v_[d][i]) : 0.0);
       }
       pk.set(i, 3 * D, rho_[i]);
       pk.set(i, 3 * D + 1, m_[i] / rho_[i]);
@@ -968,11 +981,11 @@ class Solver final : public Simulation {
       using simd::Vec;
       const double mi = m_[i], rho_i = rho_[i], Vi = mi / rho_i;
       const Vec rhoi = Vec::all(rho_i), pi = Vec::all(p_field_[i]), Vi2 = Vec::all(Vi * Vi);
-      const Vec two_nu_rhoi = Vec::all(2.0 * nu * rho_i), half = Vec::all(0.5);
+      const Vec two_nu_rhoi = Vec::all(2.0 * nu * rho_i);
       [[maybe_unused]] const Kern kern = kern_;
       Vec xi[D], vi[D], Bi[D], acc[D], tacc[D];
       for (int d = 0; d < D; ++d) {
-        xi[d] = Vec::all(x_[d][i]); vi[d] = Vec::all(v_[d][i]); Bi[d] = Vec::all(rho_i * (vt_[d][i] - v_[d][i]));
+        xi[d] = Vec::all(x_[d][i]); vi[d] = Vec::all(v_[d][i]); Bi[d] = Vec::all(0.5 * rho_i * (vt_[d][i] - v_[d][i]));
         acc[d] = Vec::zero(); tacc[d] = Vec::zero();
       }
       for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
@@ -993,8 +1006,8 @@ class Solver final : public Simulation {
         for (int a = 0; a < D; ++a) {
           const Vec vja = q[D + a];
           Vec c;
-          if constexpr (Viscous) c = eta * (vi[a] - vja) - pij * dx[a] + half * fma(vi[a], bi, vja * bj);
-          else c = half * fma(vi[a], bi, vja * bj) - pij * dx[a];
+          if constexpr (Viscous) c = eta * (vi[a] - vja) - pij * dx[a] + fma(vi[a], bi, vja * bj);
+          else c = fma(vi[a], bi, vja * bj) - pij * dx[a];
           acc[a] = fma(vvF, c, acc[a]);
           tacc[a] = fma(vvF, dx[a], tacc[a]);
         }
