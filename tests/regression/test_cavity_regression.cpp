@@ -103,3 +103,52 @@ TEST(Regression, ResultsDoNotDependOnTheThreadCount) {
     for (std::size_t k = 0; k < fa.data.size(); ++k) ASSERT_EQ(fa.data[k], fb.data[k]) << f << " entry " << k;
   }
 }
+
+// The same in 3D, for every field, with walls on two sides, one periodic axis, EDAC and a
+// perturbed lattice (the 3D pair loops, the periodic wrap and the neighbour-list regions).
+TEST(Regression, ResultsDoNotDependOnTheThreadCount3D) {
+  const char* text = R"(
+[case]
+dimension = 3
+[domain]
+lo = [0.0, 0.0, 0.0]
+hi = [0.006, 0.006, 0.006]
+periodic = [true, false, false]
+[fluid]
+viscosity = 1e-6
+sound_speed = 0.1
+eos = "linear"
+[sph]
+spacing = 5e-4
+pressure = "edac"
+[time]
+end = 1.0
+[initial]
+perturbation = 0.05
+[walls]
+sides = ["y_min", "y_max", "z_min", "z_max"]
+velocity = { z_max = [0.01, 0.0, 0.0] }
+[[fluid_block]]
+lo = [0.0, 0.0, 0.0]
+hi = [0.006, 0.006, 0.006]
+)";
+  auto run = [&](int threads) {
+    omp_set_num_threads(threads);
+    auto sim = make_simulation(Params::from_case(CaseFile::parse(text, "box3d.toml")));
+    for (int s = 0; s < 60; ++s) sim->step();
+    return sim;
+  };
+  auto a = run(1), b = run(2);
+  ASSERT_EQ(a->step_count(), b->step_count());
+  EXPECT_GT(a->stats().list_builds, 1) << "the lists must be rebuilt at least once in the run";
+  const auto& pa = a->particles();
+  const auto& pb = b->particles();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (std::size_t f = 0; f < pa.fields().size(); ++f) {
+    const auto& fa = pa.fields()[f];
+    const auto& fb = pb.fields()[f];
+    for (std::size_t k = 0; k < fa.data.size(); ++k)
+      ASSERT_EQ(fa.data[k], fb.data[k]) << fa.spec.name << " entry " << k;
+  }
+  omp_set_num_threads(2);
+}
