@@ -10,8 +10,14 @@ ratios. sphdem's errors are the time average over t = 9-10 s (docs/physics.md); 
 its own post-processing (average of its last 5 outputs, fluid and walls), the figures its
 authors publish.
 
-Usage: benchmarks/compare_cavity_peers.py [--nx 25 50] [--csv FILE]
+At equal accuracy: sphdem also runs at the coarser --equal-nx resolutions, and its CPU time at
+each PySPH error (e = sqrt((rms_u^2 + rms_v^2) / 2)) is interpolated log-log between the two
+sphdem runs that bracket it; reported is PySPH's CPU time over that (the throughput ratio at
+equal accuracy: simulated seconds per CPU second for the same error).
+
+Usage: benchmarks/compare_cavity_peers.py [--nx 25 50] [--equal-nx 12 16 20] [--csv FILE]
 """
+import math
 import argparse
 import csv
 import os
@@ -71,6 +77,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--nx", type=int, nargs="+", default=[25, 50])
     ap.add_argument("--sph", default=os.path.join(ROOT, "build", "sph_engine", "sph"))
+    ap.add_argument("--equal-nx", type=int, nargs="*", default=[12, 16, 20],
+                    help="extra sphdem resolutions for the comparison at equal accuracy")
     ap.add_argument("--csv", default=os.path.join(HERE, "results", "cavity_vs_pysph.csv"))
     a = ap.parse_args()
     rows = []
@@ -85,6 +93,9 @@ def main():
                   f"PySPH's {peer['cpu_s']:.1f} s", flush=True)
             before["cpu_s"] = 0.5 * (before["cpu_s"] + after["cpu_s"])
             rows += [before, peer]
+        for n in a.equal_nx:
+            if n not in a.nx:
+                rows.append(run_sphdem(a.sph, n, os.path.join(tmp, f"sphdem_{n}_eq")))
     for r in rows:
         r["psteps_per_cpu_s"] = r["n_total"] * r["steps"] / r["cpu_s"]
         r["fluid_psteps_per_cpu_s"] = r["n_fluid"] * r["steps"] / r["cpu_s"]
@@ -105,6 +116,22 @@ def main():
               f"{s['fluid_psteps_per_cpu_s'] / p['fluid_psteps_per_cpu_s']:.1f}x "
               f"(all particles {s['psteps_per_cpu_s'] / p['psteps_per_cpu_s']:.1f}x); "
               f"CPU time to t = 10 s {p['cpu_s'] / s['cpu_s']:.1f}x less")
+    # Equal accuracy: sphdem's CPU time at PySPH's error, log-log between bracketing runs.
+    err = lambda r: math.sqrt(0.5 * (r["rms_u"] ** 2 + r["rms_v"] ** 2))
+    ours = sorted((r for r in rows if r["code"] == "sphdem"), key=err)
+    for p in (r for r in rows if r["code"] == "pysph"):
+        e = err(p)
+        lo = [r for r in ours if err(r) <= e]
+        hi = [r for r in ours if err(r) > e]
+        if not lo or not hi:
+            print(f"PySPH N = {p['nx']} (error {e:.4f} U): no sphdem runs bracket it (sphdem errors "
+                  f"{', '.join(f'{err(r):.4f}' for r in ours)}); add resolutions with --equal-nx")
+            continue
+        a_, b_ = lo[-1], hi[0]  # error just below and just above PySPH's
+        t = (math.log(e) - math.log(err(a_))) / (math.log(err(b_)) - math.log(err(a_)))
+        cpu = math.exp(math.log(a_["cpu_s"]) + t * (math.log(b_["cpu_s"]) - math.log(a_["cpu_s"])))
+        print(f"At PySPH N = {p['nx']}'s error {e:.4f} U: sphdem needs {cpu:.2f} CPU s (between its N = "
+              f"{a_['nx']} and {b_['nx']}), PySPH {p['cpu_s']:.1f} s: {p['cpu_s'] / cpu:.1f}x the throughput")
     print(f"table: {a.csv}")
 
 
