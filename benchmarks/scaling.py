@@ -111,6 +111,18 @@ def machine_cpu_seconds():
     return (v[0] + v[1] + v[2] + v[5] + v[6] + (v[7] if len(v) > 7 else 0)) / os.sysconf("SC_CLK_TCK")
 
 
+def wait_idle(seconds, threads):
+    """Waits up to `seconds` until other work leaves `threads` cores free (sampled over 2 s)."""
+    spare = (os.cpu_count() or 1) - threads
+    t_end = time.time() + seconds
+    while True:
+        m0 = machine_cpu_seconds()
+        time.sleep(2.0)
+        m1 = machine_cpu_seconds()
+        if m0 is None or m1 is None or (m1 - m0) / 2.0 <= spare + 0.1 or time.time() > t_end:
+            return
+
+
 def run_child(cmd, env, log_path):
     """Runs cmd, output to log_path; returns (exit code, wall s, user+sys CPU s, peak RSS bytes,
     cores used by other work meanwhile). os.wait4 gives this child's own rusage
@@ -148,9 +160,17 @@ def one_run(sph, case, n_side, threads, steps, tmp, extra=()):
            "--set", "output.log_interval=0", *extra]
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     log_path = out + ".log"
-    rc, wall, cpu, rss, others = run_child(cmd, env, log_path)
-    with open(log_path) as f:
-        text = f.read()
+    for attempt in range(3):
+        rc, wall, cpu, rss, others = run_child(cmd, env, log_path)
+        with open(log_path) as f:
+            text = f.read()
+        # Exit code 4 or a signal: stopped from outside (SIGTERM/SIGINT by someone else on a shared
+        # machine), not a failure of the run: start it again.
+        if rc == 4 or rc < 0:
+            print(f"scaling.py: note: {case} N={n_side} threads={threads} was stopped from outside "
+                  f"(exit {rc}); running it again", file=sys.stderr, flush=True)
+            continue
+        break
     shutil.rmtree(out, ignore_errors=True)
     if rc != 0:
         tail = "\n".join(text.strip().splitlines()[-5:])
@@ -314,6 +334,9 @@ def main():
     ap.add_argument("--repeat", type=int, default=1, help="runs of every size, the fastest kept (default 1)")
     ap.add_argument("--retries", type=int, default=2,
                     help="extra runs of a size while its runs are disturbed by other work (default 2)")
+    ap.add_argument("--wait-idle", type=float, default=0, metavar="S",
+                    help="before every run wait up to S seconds for the other work to leave it its cores "
+                         "(default 0: do not wait)")
     ap.add_argument("--note", default="", help="text for the CSV header, e.g. which engine was built")
     ap.add_argument("--memory-run", action="store_true",
                     help="only the 2 M particle 3D box: peak RSS against 4 GiB")
@@ -370,6 +393,8 @@ def main():
                     best = None
                     runs = 0
                     while runs < args.repeat or (best["disturbed"] and runs < args.repeat + args.retries):
+                        if args.wait_idle > 0:
+                            wait_idle(args.wait_idle, t)
                         load = os.getloadavg()[0]
                         try:
                             r = one_run(args.sph, case, n_side, t, steps, tmp)
