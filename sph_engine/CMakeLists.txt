@@ -59,13 +59,19 @@ if(SPHDEM_ISA STREQUAL "avx512" OR SPHDEM_NATIVE)
 endif()
 message(STATUS "sphdem: SPH pair loops built for ${SPHDEM_ISA}")
 # Storage of the per-pair kernel gradient (simd.hpp, PairReal; docs/performance.md "Precision").
-set(SPHDEM_PAIR_PRECISION single CACHE STRING "Storage of per-pair kernel values: single or double")
+set(SPHDEM_PAIR_PRECISION double CACHE STRING "Storage of per-pair kernel values: double or single")
 set_property(CACHE SPHDEM_PAIR_PRECISION PROPERTY STRINGS single double)
 if(NOT SPHDEM_PAIR_PRECISION MATCHES "^(single|double)$")
   message(FATAL_ERROR "SPHDEM_PAIR_PRECISION must be single or double (got '${SPHDEM_PAIR_PRECISION}')")
 endif()
-if(SPHDEM_PAIR_PRECISION STREQUAL "double")
-  target_compile_definitions(sphdem_sph PUBLIC SPHDEM_PAIR_DOUBLE=1)
+if(SPHDEM_PAIR_PRECISION STREQUAL "single")
+  target_compile_definitions(sphdem_sph PUBLIC SPHDEM_PAIR_SINGLE=1)
+endif()
+
+# MPI layer (sph_engine/mpi, docs/scaling.md); off by default so that no MPI is needed.
+option(SPHDEM_WITH_MPI "Build the MPI layer of the SPH engine (needs MPI, e.g. libopenmpi-dev)" OFF)
+if(SPHDEM_WITH_MPI)
+  add_subdirectory(mpi)
 endif()
 
 add_executable(sph app/sph_main.cpp)

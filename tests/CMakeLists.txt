@@ -27,6 +27,11 @@ endif()
 
 # Each area keeps its own list so that modules can grow independently.
 file(GLOB _areas ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cmake)
+# The MPI layer's tests (label mpi) exist only in builds with -DSPHDEM_WITH_MPI=ON.
+list(FILTER _areas EXCLUDE REGEX "/mpi/[^/]*\\.cmake$")
+if(SPHDEM_WITH_MPI)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi.cmake)
+endif()
 list(SORT _areas)
 foreach(a ${_areas})
   get_filename_component(_stem ${a} NAME_WE)

@@ -1,0 +1,43 @@
+# Tests of the SPH engine's MPI layer (sph_engine/mpi, docs/scaling.md), label `mpi`, each run
+# under mpiexec on 1 and 2 ranks. Included from tests/CMakeLists.txt only with SPHDEM_WITH_MPI.
+find_package(MPI REQUIRED COMPONENTS CXX)
+set(SPHDEM_MPI_TEST_DIR ${CMAKE_CURRENT_LIST_DIR})
+# CI runs as root and may have fewer cores than ranks: Open MPI refuses both by default.
+execute_process(COMMAND ${MPIEXEC_EXECUTABLE} --version OUTPUT_VARIABLE _mpiexec_version ERROR_QUIET)
+set(SPHDEM_MPIEXEC_FLAGS "")
+if(_mpiexec_version MATCHES "Open MPI|OpenRTE")
+  set(SPHDEM_MPIEXEC_FLAGS --oversubscribe --allow-run-as-root)
+endif()
+
+# sphdem_add_mpi_test(NAME SOURCES ... RANKS 1 2 ...): one executable, one test per rank count
+# (NAME_np1, NAME_np2, ...).
+function(sphdem_add_mpi_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;RANKS" ${ARGN})
+  add_executable(${name} ${T_SOURCES} ${SPHDEM_MPI_TEST_DIR}/mpi_test_main.cpp)
+  target_link_libraries(${name} PRIVATE sphdem_sph_mpi GTest::gtest)
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 120)
+  endif()
+  foreach(np ${T_RANKS})
+    add_test(NAME ${name}_np${np}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${SPHDEM_MPIEXEC_FLAGS}
+                     ${MPIEXEC_PREFLAGS} $<TARGET_FILE:${name}> ${MPIEXEC_POSTFLAGS})
+    # One OpenMP thread per rank: the ranks already fill the cores.
+    set_tests_properties(${name}_np${np} PROPERTIES LABELS mpi TIMEOUT ${T_TIMEOUT} PROCESSORS ${np}
+                         ENVIRONMENT "OMP_NUM_THREADS=1")
+  endforeach()
+endfunction()
+
+sphdem_add_mpi_test(test_mpi_decomposition RANKS 1 2
+  SOURCES ${SPHDEM_MPI_TEST_DIR}/test_decomposition.cpp)
+sphdem_add_mpi_test(test_mpi_migrate RANKS 1 2
+  SOURCES ${SPHDEM_MPI_TEST_DIR}/test_migrate.cpp)
+sphdem_add_mpi_test(test_mpi_halo RANKS 1 2
+  SOURCES ${SPHDEM_MPI_TEST_DIR}/test_halo.cpp)
+sphdem_add_mpi_test(test_mpi_reduce RANKS 1 2
+  SOURCES ${SPHDEM_MPI_TEST_DIR}/test_reduce.cpp)
+
+# Halo sizes of lattice subdomains against the communication model of docs/scaling.md
+# (benchmarks/scaling_model.py --census runs it); not a test.
+add_executable(mpi_halo_census ${SPHDEM_MPI_TEST_DIR}/halo_census.cpp)
+target_link_libraries(mpi_halo_census PRIVATE sphdem_sph_mpi)
