@@ -89,6 +89,9 @@ def parse_output(text, where):
         phases[name.strip().replace(" ", "_").replace("+", "_")] = float(secs)
     if not phases:
         raise RuntimeError(f"{where}: no phase times in the done line: {d.group(0)}")
+    # Newer engines print their own memory account: "sph: memory: X B per particle (...); ...
+    # peak resident Y MiB". Optional.
+    mem = re.search(r"^sph: memory: ([0-9.eE+]+) B per particle", text, re.M)
     lists = re.search(r"([0-9.eE+]+) list entries per step", text)
     builds = re.search(r"(\d+) neighbour-list builds", text)
     return {
@@ -96,6 +99,7 @@ def parse_output(text, where):
         "prog_mps": float(d.group(3)), "phases": phases,
         "pairs_per_step": float(lists.group(1)) if lists else float("nan"),
         "list_builds": int(builds.group(1)) if builds else -1,
+        "prog_bytes_per_particle": float(mem.group(1)) if mem else float("nan"),
     }
 
 
@@ -148,6 +152,9 @@ def run_child(cmd, env, log_path):
     return p.returncode, wall, cpu, ru.ru_maxrss * 1024, others  # ru_maxrss is in KiB on Linux
 
 
+EXTRA_SETS = []  # --set KEY=VALUE of the command line, for every run
+
+
 def one_run(sph, case, n_side, threads, steps, tmp, extra=()):
     spacing = LENGTH / n_side
     dt = dt_for(case, spacing)
@@ -157,7 +164,7 @@ def one_run(sph, case, n_side, threads, steps, tmp, extra=()):
            "--set", f"sph.spacing={spacing!r}", "--set", f"time.dt_max={dt!r}", "--set", f"time.end={end!r}",
            # Only the initial snapshot (always written) and the end one.
            "--set", f"output.interval={end!r}", "--set", f"output.start={end!r}",
-           "--set", "output.log_interval=0", *extra]
+           "--set", "output.log_interval=0", *[a for kv in EXTRA_SETS for a in ("--set", kv)], *extra]
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     log_path = out + ".log"
     for attempt in range(3):
@@ -246,7 +253,8 @@ def memory_run(args):
               f"4 GiB, but that is not a measurement of the 2 M run")
         return 0
     print(f"scaling.py: memory run: 3D periodic box, {n_side}^3 = {n} particles, {args.memory_steps} steps, "
-          f"{args.threads_memory} thread(s), {args.sph}", flush=True)
+          f"{args.threads_memory} thread(s), {args.sph}"
+          + (f", --set {' '.join(EXTRA_SETS)}" if EXTRA_SETS else ""), flush=True)
     results = []
     with tempfile.TemporaryDirectory(prefix="sphdem_scaling_") as tmp:
         for label, ex in (("defaults", ()), ("output.save_last_good_state=false",
@@ -259,7 +267,9 @@ def memory_run(args):
         fits = r["peak_rss"] <= FOUR_GIB
         print(f"scaling.py: memory run ({label}): {r['particles']} particles, peak RSS {r['peak_rss']} B "
               f"= {r['peak_rss'] / 2**30:.3f} GiB = {r['bytes_per_particle']:.0f} B/particle (with the fixed "
-              f"overhead); {r['steps']} steps at {r['ns_per_pstep']:.0f} ns/particle-step")
+              f"overhead); {r['steps']} steps at {r['ns_per_pstep']:.0f} ns/particle-step"
+              + ("" if math.isnan(r["prog_bytes_per_particle"]) else
+                 f"; the program's own account of its arrays: {r['prog_bytes_per_particle']:.0f} B/particle"))
         print(f"scaling.py: memory run ({label}): {'FITS' if fits else 'DOES NOT FIT'} in 4 GiB "
               f"(4294967296 B): peak RSS is {r['peak_rss'] / FOUR_GIB * 100:.1f} % of it"
               + ("" if fits else f"; {FOUR_GIB / r['particles']:.0f} B/particle would be needed"))
@@ -337,6 +347,8 @@ def main():
     ap.add_argument("--wait-idle", type=float, default=0, metavar="S",
                     help="before every run wait up to S seconds for the other work to leave it its cores "
                          "(default 0: do not wait)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="extra case key for every run (repeatable), e.g. --set sph.pair_gradients=recomputed")
     ap.add_argument("--note", default="", help="text for the CSV header, e.g. which engine was built")
     ap.add_argument("--memory-run", action="store_true",
                     help="only the 2 M particle 3D box: peak RSS against 4 GiB")
@@ -346,6 +358,10 @@ def main():
                     help="memory run also with output.save_last_good_state=false (the copy of the particles)")
     args = ap.parse_args()
 
+    for kv in args.set:
+        if "=" not in kv:
+            die(f"--set {kv!r}: expected KEY=VALUE, e.g. sph.pair_gradients=recomputed")
+    EXTRA_SETS.extend(args.set)
     args.sph = os.path.abspath(args.sph)
     if not os.access(args.sph, os.X_OK):
         die(f"--sph {args.sph}: no such program (build it: cmake --build <build> --target sph)")
@@ -434,7 +450,7 @@ def main():
                 phase_names.append(k)
     cols = ["case", "dim", "threads", "n_side", "fluid", "wall", "particles", "steps", "dt_s", "step_s",
             "ns_per_pstep", "prog_wall_s", "prog_ns_per_pstep", "child_wall_s", "child_cpu_s", "cpu_ns_per_pstep",
-            "peak_rss_bytes", "bytes_per_particle", "pairs_per_particle", "list_builds", "load_avg_1min", "others_cores", "disturbed", "runs"] + \
+            "peak_rss_bytes", "bytes_per_particle", "prog_bytes_per_particle", "pairs_per_particle", "list_builds", "load_avg_1min", "others_cores", "disturbed", "runs"] + \
            [f"{k}_s" for k in phase_names]
     argv = " ".join(shlex.quote(a) for a in sys.argv[1:])
     csv = stem + ".csv"
@@ -452,7 +468,8 @@ def main():
                 f"the run left free by more than 0.1; best of {args.repeat} run(s) per row (+ up to "
                 f"{args.retries} more while disturbed), undisturbed first; runs: how many were made\n")
         f.write("# peak_rss_bytes: ru_maxrss of the child (os.wait4); bytes_per_particle = peak RSS / particles, "
-                "including the program's fixed overhead. Fits peak RSS = a + b particles (least squares over "
+                "including the program's fixed overhead; prog_bytes_per_particle: the program's own account of its "
+                "arrays ('sph: memory:' line, newer engines only). Fits peak RSS = a + b particles (least squares over "
                 "the sizes):\n")
         for case, t, a, b in fits:
             f.write(f"#   {case} threads={t}: a = {a:.4g} B, b = {b:.4g} B/particle\n")
@@ -462,7 +479,8 @@ def main():
                     r["steps"], f"{r['dt']:.4g}", f"{r['step_s']:.4g}", f"{r['ns_per_pstep']:.4g}",
                     f"{r['prog_wall_s']:.4g}", f"{r['prog_ns_per_pstep']:.4g}", f"{r['child_wall_s']:.4g}",
                     f"{r['child_cpu_s']:.4g}", f"{r['cpu_ns_per_pstep']:.4g}", r["peak_rss"],
-                    f"{r['bytes_per_particle']:.1f}", f"{r['pairs_per_step'] / r['particles']:.2f}",
+                    f"{r['bytes_per_particle']:.1f}", f"{r['prog_bytes_per_particle']:.1f}",
+                    f"{r['pairs_per_step'] / r['particles']:.2f}",
                     r["list_builds"], f"{r['load']:.2f}", f"{r['others_cores']:.2f}", int(r["disturbed"]),
                     r["runs"]] + [f"{r['phases'].get(k, float('nan')):.4g}" for k in phase_names]
             f.write(",".join(str(v) for v in vals) + "\n")
