@@ -1,18 +1,21 @@
 #!/usr/bin/python3
-"""Precision study: the Re = 100 cavity with the per-pair kernel gradients stored in single
-precision (the default build) against double precision (a build configured with
--DSPHDEM_PAIR_PRECISION=double), side by side in one run.
+"""Precision study: the Re = 100 cavity with the per-pair kernel gradients F stored in single
+precision against double precision (two builds, -DSPHDEM_PAIR_PRECISION=single / double), side
+by side in one run.
 
-For each resolution N the two programs run cases/cavity/cavity.toml to t = 10 s single-threaded,
-interleaved (single, double, single, double for the CPU time: the minimum of the two runs of each
-is kept). Reported: the RMS errors of the centreline profiles against the converged solution
-(time average over t = 9-10 s, tools/cavity_profiles.py), their change, and CPU seconds.
+For each resolution N both programs run cases/cavity/cavity.toml to t = 10 s single-threaded,
+interleaved, at several Verlet skins (sph.neighbour_skin 0.24, 0.25, 0.26 h by default). The skin
+changes nothing but when lists are rebuilt and particles reordered, i.e. the order of round-off:
+the spread of the error over the skins measures how sensitive the result is to round-off in each
+storage. Reported: the RMS errors of the centreline profiles against the converged solution
+(time average over t = 9-10 s, tools/cavity_profiles.py), their mean and spread per storage, and
+the CPU seconds of the default-skin runs.
 
-Usage: benchmarks/precision_study.py --double-sph /tmp/bD/sph_engine/sph [--nx 25 50 100]
-       [--sph build/sph_engine/sph] [--csv benchmarks/results/precision.csv] [--runs 2]
-Configure the second build with
-  cmake -S . -B /tmp/bD -DCMAKE_BUILD_TYPE=Release -DSPHDEM_PAIR_PRECISION=double
-  cmake --build /tmp/bD -j2 --target sph
+Usage: benchmarks/precision_study.py --single-sph BUILD_S/sph_engine/sph --double-sph BUILD_D/sph_engine/sph
+       [--nx 25 50 100] [--skins 0.24 0.25 0.26] [--skin-nx-max 50] [--csv benchmarks/results/precision.csv]
+(N above --skin-nx-max runs at the default skin only.) Configure the two builds with
+  cmake -S . -B BUILD_X -DCMAKE_BUILD_TYPE=Release -DSPHDEM_PAIR_PRECISION=single|double
+  cmake --build BUILD_X -j2 --target sph
 """
 import argparse
 import csv
@@ -34,66 +37,60 @@ def cpu_of_children():
     return r.ru_utime + r.ru_stime
 
 
-def run(sph, n, out, extra=()):
+def run(sph, n, skin, out):
     env = dict(os.environ, OMP_NUM_THREADS="1")
     c0 = cpu_of_children()
     p = subprocess.run([sph, "run", os.path.join(ROOT, "cases/cavity/cavity.toml"), "--out", out, "--overwrite",
-                        "--set", f"sph.spacing={0.01 / n!r}", *extra], env=env, capture_output=True, text=True)
+                        "--set", f"sph.spacing={0.01 / n!r}", "--set", f"sph.neighbour_skin={skin}"],
+                       env=env, capture_output=True, text=True)
     cpu = cpu_of_children() - c0
     if p.returncode:
         sys.exit(f"{sph} failed (exit {p.returncode}): {p.stderr.strip()}")
     steps = int(re.search(r"done: (\d+) steps", p.stdout).group(1))
     r = cavity_profiles.analyse_window(out, 1.0)
-    return cpu, steps, r["rms_u"], r["rms_v"]
+    return dict(cpu_s=round(cpu, 3), steps=steps, rms_u=r["rms_u"], rms_v=r["rms_v"])
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sph", default=os.path.join(ROOT, "build/sph_engine/sph"))
-    ap.add_argument("--double-sph", required=True, help="sph built with -DSPHDEM_PAIR_PRECISION=double")
+    ap.add_argument("--single-sph", required=True)
+    ap.add_argument("--double-sph", required=True)
     ap.add_argument("--nx", type=int, nargs="+", default=[25, 50, 100])
-    ap.add_argument("--runs", type=int, default=2, help="interleaved runs of each build (min CPU kept)")
+    ap.add_argument("--skins", nargs="+", default=["0.24", "0.25", "0.26"])
+    ap.add_argument("--skin-nx-max", type=int, default=50)
     ap.add_argument("--csv", default=os.path.join(ROOT, "benchmarks/results/precision.csv"))
     a = ap.parse_args()
-    for exe in (a.sph, a.double_sph):
+    builds = (("single", a.single_sph), ("double", a.double_sph))
+    for _, exe in builds:
         if not os.access(exe, os.X_OK):
             sys.exit(f"precision_study: no executable '{exe}'")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for n in a.nx:
-            res = {"single": [], "double": []}
-            for k in range(a.runs):
-                for name, exe in (("single", a.sph), ("double", a.double_sph)):
-                    res[name].append(run(exe, n, os.path.join(tmp, f"{name}{n}_{k}")))
-                    print(f"N = {n} {name} run {k + 1}: CPU {res[name][-1][0]:.2f} s, "
-                          f"RMS u {res[name][-1][2]:.6f} v {res[name][-1][3]:.6f}", flush=True)
-            # Control: how much the time-averaged error moves under a perturbation of round-off
-            # size (double storage, lattice displaced by 1e-12 dx): the floor below which a
-            # change of the error is not a change of accuracy.
-            res["double_perturbed"] = [run(a.double_sph, n, os.path.join(tmp, f"ctl{n}"),
-                                           ("--set", "initial.perturbation=1e-12"))]
-            print(f"N = {n} double, lattice perturbed by 1e-12 dx: RMS u {res['double_perturbed'][0][2]:.6f} "
-                  f"v {res['double_perturbed'][0][3]:.6f}", flush=True)
-            for name in ("single", "double", "double_perturbed"):
-                cpu = min(r[0] for r in res[name])
-                _, steps, eu, ev = res[name][-1]
-                rows.append(dict(nx=n, storage=name, cpu_s=round(cpu, 3), steps=steps, rms_u=eu, rms_v=ev))
+            skins = a.skins if n <= a.skin_nx_max else ["0.25"]
+            for skin in skins:
+                for name, exe in builds:
+                    r = run(exe, n, skin, os.path.join(tmp, f"{name}{n}_{skin}"))
+                    r.update(nx=n, storage=name, skin=skin)
+                    rows.append(r)
+                    print(f"N = {n} F in {name}, skin {skin} h: CPU {r['cpu_s']:.2f} s, RMS u {r['rms_u']:.6f} "
+                          f"v {r['rms_v']:.6f}", flush=True)
     os.makedirs(os.path.dirname(a.csv), exist_ok=True)
     with open(a.csv, "w", newline="") as f:
-        f.write("# benchmarks/precision_study.py: cavity Re = 100 to t = 10 s, 1 thread, F stored in single vs double\n")
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        f.write("# benchmarks/precision_study.py: cavity Re = 100 to t = 10 s, 1 thread; F stored in single vs "
+                "double precision at several skins (round-off sensitivity)\n")
+        w = csv.DictWriter(f, fieldnames=["nx", "storage", "skin", "cpu_s", "steps", "rms_u", "rms_v"])
         w.writeheader()
         w.writerows(rows)
-    print(f"\n{'N':>4} {'storage':>16} {'CPU s':>8} {'RMS u':>10} {'RMS v':>10}")
-    for r in rows:
-        print(f"{r['nx']:>4} {r['storage']:>16} {r['cpu_s']:>8.2f} {r['rms_u']:>10.6f} {r['rms_v']:>10.6f}")
+    print(f"\n| N | F stored in | RMS u (mean, spread over skins) | RMS v (mean, spread) | CPU s (skin 0.25) |")
+    print("|---|---|---|---|---|")
     for n in a.nx:
-        s = next(r for r in rows if r["nx"] == n and r["storage"] == "single")
-        d = next(r for r in rows if r["nx"] == n and r["storage"] == "double")
-        c = next(r for r in rows if r["nx"] == n and r["storage"] == "double_perturbed")
-        print(f"N = {n}: error change single - double: u {s['rms_u'] - d['rms_u']:+.2e}, v {s['rms_v'] - d['rms_v']:+.2e} U; "
-              f"round-off control (perturbed - double): u {c['rms_u'] - d['rms_u']:+.2e}, v {c['rms_v'] - d['rms_v']:+.2e} U; "
-              f"CPU double/single {d['cpu_s'] / s['cpu_s']:.3f}")
+        for name, _ in builds:
+            rs = [r for r in rows if r["nx"] == n and r["storage"] == name]
+            us, vs = [r["rms_u"] for r in rs], [r["rms_v"] for r in rs]
+            cpu = next(r["cpu_s"] for r in rs if r["skin"] == "0.25")
+            print(f"| {n} | {name} | {sum(us) / len(us):.5f} ({max(us) - min(us):.1e}) | "
+                  f"{sum(vs) / len(vs):.5f} ({max(vs) - min(vs):.1e}) | {cpu:.2f} |")
     print(f"wrote {a.csv}")
 
 

@@ -87,10 +87,10 @@ std::vector<KeySpec> build_schema() {
               "delta-SPH density diffusion coefficient (Molteni & Colagrossi 2009); continuity only; "
               "0.1 is usual.")), 0, 1);
   add(K("sph.pair_gradients", T::String, "-", "stored",
-        "Kernel gradients of the neighbour pairs: `stored` (computed once per step, kept in single "
-        "precision, 4 B per list entry; fastest) or `recomputed` (in every loop that needs them: "
-        "about 600 B per particle less in 3D at h = dx, 20-40 % more run time; for runs that "
-        "would not fit in memory, docs/performance.md)."))
+        "Kernel gradients of the neighbour pairs: `stored` (computed once per step, 8 B per list "
+        "entry; fastest) or `recomputed` (in every loop that needs them: about 1.2 kB per particle "
+        "less in 3D at h = dx, 20-40 % more run time; for runs that would not fit in memory, "
+        "docs/performance.md)."))
       .choices = {"stored", "recomputed"};
   range(add(K("sph.neighbour_skin", T::Float, "h", "0.25",
               "Verlet skin: neighbour lists are rebuilt (and particles reordered by cell) only "

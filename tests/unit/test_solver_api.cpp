@@ -145,9 +145,10 @@ TEST(Solver, BlowUpIsDetectedAndNamed) {
   }
 }
 
-// sph.pair_gradients = "recomputed" computes F in each loop in double instead of loading the
-// single-precision value: the runs agree to the single-precision rounding of F (relative 6e-8,
-// amplified over 60 steps), for every momentum and density scheme, with walls and periodic.
+// sph.pair_gradients = "recomputed" computes F in each loop instead of loading the value stored
+// once per step: the runs agree to round-off (the same arithmetic, with the scalar loops' kernel
+// evaluated by its scalar form), for every momentum and density scheme, with walls and periodic,
+// and the recomputed run holds no per-pair store.
 TEST(Solver, RecomputedPairGradientsAgreeWithStoredOnes) {
   const std::vector<std::pair<const char*, std::vector<std::string>>> variants = {
       {kBox, {"sph.pressure=\"edac\"", "walls.velocity={ y_max = [0.01, 0.0] }"}},
@@ -179,10 +180,16 @@ TEST(Solver, RecomputedPairGradientsAgreeWithStoredOnes) {
     }
     const std::string what = sets.empty() ? "" : sets[0];
     EXPECT_GT(vmax, 0.0) << what;
-    EXPECT_LT(dv, 1e-6 * vmax) << what;
-    EXPECT_GT(dv, 0.0) << what << ": the two modes must differ (by rounding), or the key does nothing";
+    EXPECT_LT(dv, 1e-12 * vmax) << what;
+    auto store_bytes = [](const Simulation& sim) {
+      for (const auto& m : sim.memory_usage())
+        if (m.what == "pair kernel gradients") return m.bytes;
+      return std::size_t(-1);
+    };
+    EXPECT_GT(store_bytes(*a), 0u) << what;
+    EXPECT_EQ(store_bytes(*b), 0u) << what << ": the recomputed mode must not allocate the pair store";
     std::printf("%s: max |dv| = %.3g of max |v|, max |dx| = %.3g m\n", what.c_str(), dv / vmax, dx);
-    EXPECT_LT(dx, 1e-9) << what << " (m; spacing 5e-4 m)";
+    EXPECT_LT(dx, 1e-15) << what << " (m; spacing 5e-4 m)";
     EXPECT_EQ(a->time(), b->time()) << what;
   }
 }

@@ -23,14 +23,15 @@
 namespace sphdem::sph::simd {
 
 // Storage type of the per-pair kernel gradient F = W'(r)/r that the momentum, pressure-rate
-// and continuity loops share. Single precision by default: its relative rounding (6e-8) is four
-// orders below the discretisation error of the cavity and the change of the error is measured
-// (docs/performance.md, "Precision"); it halves the bytes per pair that each loop streams.
-// All arithmetic stays in double. -DSPHDEM_PAIR_PRECISION=double restores double storage.
-#ifdef SPHDEM_PAIR_DOUBLE
-using PairReal = double;
-#else
+// and continuity loops share. Double by default: stored in single precision (arithmetic still in
+// double) the time-averaged cavity error became sensitive to round-off, spreading by up to
+// 1.5e-3 U over runs that differ only in when lists are rebuilt, against 1e-5 U in double
+// (docs/performance.md, "Precision"), for no measurable speed gain. -DSPHDEM_PAIR_PRECISION=single
+// keeps the single-precision store (half its memory) for the precision study.
+#ifdef SPHDEM_PAIR_SINGLE
 using PairReal = float;
+#else
+using PairReal = double;
 #endif
 
 #if defined(SPHDEM_SIMD_AVX512) || defined(SPHDEM_SIMD_AVX2)
