@@ -216,6 +216,13 @@ def git_head():
 
 
 def memory_run(args):
+    try:
+        return memory_run_checked(args)
+    except RuntimeError as e:
+        die(str(e))
+
+
+def memory_run_checked(args):
     """2 M particles (126^3) in the 3D box, a few steps; peak RSS against 4 GiB."""
     n_side = 126
     n = n_side ** 3
@@ -257,7 +264,7 @@ def memory_run(args):
           + (f", --set {' '.join(EXTRA_SETS)}" if EXTRA_SETS else ""), flush=True)
     results = []
     with tempfile.TemporaryDirectory(prefix="sphdem_scaling_") as tmp:
-        for label, ex in (("defaults", ()), ("output.save_last_good_state=false",
+        for label, ex in (("last-good copy on, the default", ()), ("output.save_last_good_state=false",
                                              ("--set", "output.save_last_good_state=false"))):
             r = one_run(args.sph, "box3d", n_side, args.threads_memory, args.memory_steps, tmp, ex)
             results.append((label, r))
@@ -348,7 +355,8 @@ def main():
                     help="before every run wait up to S seconds for the other work to leave it its cores "
                          "(default 0: do not wait)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="extra case key for every run (repeatable), e.g. --set sph.pair_gradients=recomputed")
+                    help="extra case key for every run (repeatable), as for sph run (TOML values: strings quoted), "
+                         "e.g. --set 'sph.pair_gradients=\"recomputed\"'")
     ap.add_argument("--note", default="", help="text for the CSV header, e.g. which engine was built")
     ap.add_argument("--memory-run", action="store_true",
                     help="only the 2 M particle 3D box: peak RSS against 4 GiB")
@@ -360,7 +368,7 @@ def main():
 
     for kv in args.set:
         if "=" not in kv:
-            die(f"--set {kv!r}: expected KEY=VALUE, e.g. sph.pair_gradients=recomputed")
+            die(f"--set {kv!r}: expected KEY=VALUE, e.g. 'sph.pair_gradients=\"recomputed\"'")
     EXTRA_SETS.extend(args.set)
     args.sph = os.path.abspath(args.sph)
     if not os.access(args.sph, os.X_OK):
