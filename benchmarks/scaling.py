@@ -14,10 +14,18 @@ snapshots but the initial and the end one. Per run it records
   this includes the program's fixed overhead (binary, libraries, OpenMP and HDF5 buffers), so
   a fit RSS = a + b N over the sizes of a case is also given; b is the memory per particle.
 
+The machine may be shared: the CPU time of all other work during a run (/proc/stat minus the
+child's) is recorded, a run during which it took cores this run needed is flagged "disturbed"
+and made again (--retries); --wait-idle waits for free cores before each run.
+
 Writes benchmarks/results/scaling.csv and scaling.png (--quick: scaling_quick.*).
 
-    python3 benchmarks/scaling.py [--quick] [--sph build/sph_engine/sph] [--max-particles N]
-    python3 benchmarks/scaling.py --memory-run     # 2 M particles in 3D: does it fit in 4 GiB?
+--memory-run: only a 3D periodic box of 126^3 = 2.0 M particles for a few steps; prints its peak
+RSS and whether it fits in 4 GiB (exit 0 either way). It first predicts the need from a 40^3 run
+and does not start when the machine has not that much memory free.
+
+    /usr/bin/python3 benchmarks/scaling.py [--quick] [--sph build/sph_engine/sph] [--max-particles N]
+    /usr/bin/python3 benchmarks/scaling.py --memory-run [--memory-both] [--set 'sph.pair_gradients="recomputed"']
 """
 import argparse
 import math
