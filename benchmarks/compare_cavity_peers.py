@@ -123,6 +123,13 @@ def main():
         e = err(p)
         lo = [r for r in ours if err(r) <= e]
         hi = [r for r in ours if err(r) > e]
+        if lo and not hi:
+            # Every sphdem run is more accurate: the cheapest of them bounds the CPU time needed.
+            c = min(lo, key=lambda r: r["cpu_s"])
+            print(f"At PySPH N = {p['nx']}'s error {e:.4f} U: every sphdem run is more accurate; the cheapest, "
+                  f"N = {c['nx']} ({err(c):.4f} U), takes {c['cpu_s']:.2f} CPU s, PySPH {p['cpu_s']:.1f} s: "
+                  f"at least {p['cpu_s'] / c['cpu_s']:.1f}x the throughput")
+            continue
         if not lo or not hi:
             print(f"PySPH N = {p['nx']} (error {e:.4f} U): no sphdem runs bracket it (sphdem errors "
                   f"{', '.join(f'{err(r):.4f}' for r in ours)}); add resolutions with --equal-nx")
