@@ -1,0 +1,291 @@
+#!/usr/bin/python3
+"""Communication model of the SPH engine on MPI (docs/scaling.md): halo size against subdomain
+size, bytes and messages per step, a latency-bandwidth network model and the compute cost per
+particle-step measured on one core, giving the parallel efficiency for weak scaling (fixed
+particles per rank) and strong scaling (fixed total) at 64 and 1024 ranks.
+
+    python3 benchmarks/scaling_model.py            # tables (Markdown) + docs/figures/scaling_model.png
+    python3 benchmarks/scaling_model.py --census BUILD   # first measure halo sizes with the Halo
+        class (BUILD/tests/mpi_halo_census under mpiexec) into benchmarks/results/halo_census.csv
+
+Every assumption is a named constant below; lengths are in lattice spacings dx, times in
+seconds, bandwidths in bytes per second.
+"""
+import argparse
+import csv
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CENSUS_CSV = os.path.join(ROOT, "benchmarks", "results", "halo_census.csv")
+FIGURE = os.path.join(ROOT, "docs", "figures", "scaling_model.png")
+
+# --- SPH side -------------------------------------------------------------------------------
+SUPPORT = 3.0   # quintic spline support radius [h]
+SKIN = 0.25     # Verlet skin [h] (sph.neighbour_skin default)
+# Halo width w = (support + skin) h, in dx: one list rebuild's ghosts serve until the next.
+def halo_width(h_over_dx):
+    return (SUPPORT + SKIN) * h_over_dx
+
+# Compute cost per particle-step on one core [s], docs/performance.md (bench_sph, 1 thread):
+# Cavity2D N = 100 at h = 1.2 dx: 2.82 ms / 11 664 particles; Box3D 30^3 at h = dx: 21.9 ms /
+# 27 000. The other two are derived: 2D at h = dx is 1.2x cheaper (measured ratio quoted there),
+# 3D at h = 1.2 dx has 1.2^3 more pairs (all cost taken as per pair: an upper estimate).
+COST = {(2, 1.2): 2.82e-3 / 11664, (2, 1.0): 2.82e-3 / 11664 / 1.2,
+        (3, 1.0): 21.9e-3 / 27000, (3, 1.2): 21.9e-3 / 27000 * 1.2 ** 3}
+COST_SOURCE = {(2, 1.2): "measured", (2, 1.0): "derived", (3, 1.0): "measured", (3, 1.2): "derived"}
+
+# Doubles per ghost per step: x, v, v_transport after the drift (3 D), density after the
+# density pass, pressure after the pressure update (EDAC) -> 3 D + 2 (wall ghosts also carry
+# their extrapolated pressure, density and velocity after the wall pass; left out: few).
+def doubles_per_ghost(dim):
+    return 3 * dim + 2
+ROUNDS = 4               # refreshes per step: after drift, density, pressure, walls
+GHOST_WORK = 0.10        # work per ghost (binning, neighbour records) as a share of a particle-step
+REBUILD_EVERY = 5        # steps between list rebuilds (docs/performance.md: about every 5 steps)
+REBUILD_ROUNDS = 3       # per rebuild: migrate counts + records, halo plan counts (neighbours only)
+
+# --- machine side ---------------------------------------------------------------------------
+RANKS_PER_NODE = 32      # one rank per core
+COPY_BW = 10e9           # pack + unpack of halo records (memory copy per rank) [B/s]
+SHM_BW = 5e9             # on-node message through shared memory, per rank [B/s]
+SCENARIOS = {            # latency per message [s], node link [B/s]
+    "optimistic": dict(alpha=1e-6, link=25e9),
+    "pessimistic": dict(alpha=2e-6, link=10e9),
+}
+# Share of a rank's halo bytes that cross the node link, for a node holding a block of ranks
+# (3D: 4 x 4 x 2, 2D: 8 x 4): external faces of the block over all faces of its subdomains.
+OFF_NODE = {3: 2 * (4 * 4 + 4 * 2 + 4 * 2) / (6 * 32), 2: 2 * (8 + 4) / (4 * 32)}
+NEIGHBOURS = {2: 8, 3: 26}
+
+
+def ghosts(n, dim, w):
+    """Particles within w (Euclidean) of a square/cube of n particles at unit spacing: the
+    Steiner formula of the parallel body minus the body."""
+    a = n ** (1.0 / dim)
+    if dim == 2:
+        return 4 * a * w + math.pi * w * w
+    return 6 * a * a * w + 3 * math.pi * a * w * w + 4.0 / 3.0 * math.pi * w ** 3
+
+
+def lattice_ghosts(m, dim, w):
+    """Exact count of lattice points (i + 1/2) within w of [0, m]^dim and outside it."""
+    lo, hi = -int(math.ceil(w)) - 1, m + int(math.ceil(w)) + 1
+    pts = [i + 0.5 for i in range(lo, hi)]
+    def gap(x):
+        return max(0.0 - x, x - m, 0.0)
+    count = 0
+    if dim == 2:
+        for x in pts:
+            gx = gap(x)
+            for y in pts:
+                g2 = gx * gx + gap(y) ** 2
+                if 0 < g2 < w * w:
+                    count += 1
+    else:
+        gs = [gap(x) ** 2 for x in pts]
+        for gx in gs:
+            for gy in gs:
+                s = gx + gy
+                if s >= w * w:
+                    continue
+                for gz in gs:
+                    if 0 < s + gz < w * w:
+                        count += 1
+    return count
+
+
+def step_time(n, ranks, dim, h, sc):
+    """Time of one step per rank [s] and its parts."""
+    c = COST[(dim, h)]
+    w = halo_width(h)
+    g = ghosts(n, dim, w) if ranks > 1 else 0.0
+    k = NEIGHBOURS[dim] if ranks > 1 else 0
+    nbytes = 8 * doubles_per_ghost(dim) * g
+    phi = OFF_NODE[dim] if ranks > RANKS_PER_NODE else 0.0
+    alpha, link = sc["alpha"], sc["link"]
+    t = dict(
+        compute=c * n,
+        ghost_work=GHOST_WORK * c * g,
+        latency=ROUNDS * k * alpha,
+        bandwidth=nbytes * ((1 - phi) / SHM_BW + phi * RANKS_PER_NODE / link),
+        copy=2 * nbytes / COPY_BW,
+        reduction=alpha * math.ceil(math.log2(ranks)) if ranks > 1 else 0.0,
+        rebuild=REBUILD_ROUNDS * k * alpha / REBUILD_EVERY,
+    )
+    t["total"] = sum(t.values())
+    t["ghosts"] = g
+    t["bytes"] = nbytes
+    return t
+
+
+def efficiency(n, ranks, dim, h, sc):
+    t = step_time(n, ranks, dim, h, sc)
+    return t["compute"] / t["total"], t
+
+
+def run_census(build):
+    exe = os.path.join(build, "tests", "mpi_halo_census")
+    mpiexec = shutil.which("mpiexec")
+    if not os.path.exists(exe) or not mpiexec:
+        sys.exit(f"scaling_model.py: needs {exe} (scripts/run-mpi-tests.sh builds it) and mpiexec")
+    rows = []
+    configs = [(2, 4, m, h) for m in (32, 100) for h in (1.0, 1.2)] + \
+              [(3, 8, m, h) for m in (10, 16, 22) for h in (1.0, 1.2)]
+    for dim, ranks, m, h in configs:
+        cmd = [mpiexec, "-n", str(ranks), "--oversubscribe", "--allow-run-as-root", exe,
+               "--dim", str(dim), "--m", str(m), "--h", str(h)]
+        out = subprocess.run(cmd, check=True, capture_output=True, text=True,
+                             env=dict(os.environ, OMP_NUM_THREADS="1")).stdout.strip().splitlines()[-1]
+        f = out.split(",")
+        rows.append(dict(dim=int(f[0]), h_over_dx=float(f[1]), w_over_dx=float(f[2]), ranks=int(f[3]),
+                         n_per_rank=int(float(f[4])), ghosts_mean=float(f[5]), ghosts_min=int(float(f[6])),
+                         ghosts_max=int(float(f[7])), peers_mean=float(f[8]), doubles_per_ghost=int(f[9]),
+                         bytes_sent_mean=float(f[10])))
+        print("census:", out, flush=True)
+    os.makedirs(os.path.dirname(CENSUS_CSV), exist_ok=True)
+    with open(CENSUS_CSV, "w", newline="") as fh:
+        wr = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
+        wr.writeheader()
+        wr.writerows(rows)
+
+
+def census_table():
+    if not os.path.exists(CENSUS_CSV):
+        return None, []
+    with open(CENSUS_CSV) as fh:
+        rows = list(csv.DictReader(fh))
+    lines = ["| dim | h/dx | w/dx | ranks | n per rank | ghosts (Halo) | lattice count | Steiner model | model/Halo | peer ranks |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    pts = []
+    for r in rows:
+        dim, h, n = int(r["dim"]), float(r["h_over_dx"]), int(r["n_per_rank"])
+        w = float(r["w_over_dx"])
+        m = round(n ** (1.0 / dim))
+        lat = lattice_ghosts(m, dim, w)
+        mod = ghosts(n, dim, w)
+        meas = float(r["ghosts_mean"])
+        lines.append(f"| {dim}D | {h:g} | {w:g} | {r['ranks']} | {n} | {meas:.0f} (min {r['ghosts_min']}, max {r['ghosts_max']}) "
+                     f"| {lat} | {mod:.0f} | {mod / meas:.3f} | {float(r['peers_mean']):g} |")
+        pts.append((dim, h, n, meas))
+    return "\n".join(lines), pts
+
+
+def fmt_t(s):
+    return f"{s * 1e3:.3g} ms" if s >= 1e-3 else f"{s * 1e6:.3g} us"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--census", metavar="BUILD", help="measure halo sizes first (build folder with -DSPHDEM_WITH_MPI=ON)")
+    ap.add_argument("--no-plot", action="store_true")
+    a = ap.parse_args()
+    if a.census:
+        run_census(a.census)
+
+    print("## Halo size per rank (model: Steiner formula, w = (3 + 0.25) h)\n")
+    print("| dim | h/dx | w/dx | n per rank | ghosts | ghosts/n | bytes per step | messages per step |")
+    print("|---|---|---|---|---|---|---|---|")
+    for dim in (2, 3):
+        for h in (1.0, 1.2):
+            w = halo_width(h)
+            for n in (1e4, 1e5, 1e6):
+                g = ghosts(n, dim, w)
+                b = 8 * doubles_per_ghost(dim) * g
+                print(f"| {dim}D | {h:g} | {w:.3g} | {n:.0e} | {g:,.0f} | {g / n:.3f} | {b / 1e6:.3g} MB | "
+                      f"{ROUNDS * NEIGHBOURS[dim]} |")
+
+    print("\n## Weak scaling: efficiency at fixed particles per rank (64 / 1024 ranks)\n")
+    print("| dim | h/dx | cost/particle-step | n per rank | step (compute) | comm+ghost at 1024 (pess.) | E 64 opt | E 64 pess | E 1024 opt | E 1024 pess |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for dim in (2, 3):
+        for h in (1.0, 1.2):
+            for n in (1e4, 1e5, 1e6):
+                e = {(P, s): efficiency(n, P, dim, h, SCENARIOS[s])[0] for P in (64, 1024) for s in SCENARIOS}
+                t = step_time(n, 1024, dim, h, SCENARIOS["pessimistic"])
+                print(f"| {dim}D | {h:g} | {COST[(dim, h)] * 1e6:.3g} us ({COST_SOURCE[(dim, h)]}) | {n:.0e} | "
+                      f"{fmt_t(t['compute'])} | {fmt_t(t['total'] - t['compute'])} | "
+                      f"{e[(64, 'optimistic')]:.3f} | {e[(64, 'pessimistic')]:.3f} | "
+                      f"{e[(1024, 'optimistic')]:.3f} | {e[(1024, 'pessimistic')]:.3f} |")
+
+    print("\n## Strong scaling: fixed total N\n")
+    print("| dim | h/dx | N | ranks | n per rank | ghosts/n | step | E opt | E pess | speed-up (pess.) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for dim in (2, 3):
+        for h in (1.0, 1.2):
+            for N in (1e7, 1e8):
+                for P in (64, 1024):
+                    n = N / P
+                    eo = efficiency(n, P, dim, h, SCENARIOS["optimistic"])[0]
+                    ep, t = efficiency(n, P, dim, h, SCENARIOS["pessimistic"])
+                    print(f"| {dim}D | {h:g} | {N:.0e} | {P} | {n:,.0f} | {t['ghosts'] / n:.3f} | {fmt_t(t['total'])} | "
+                          f"{eo:.3f} | {ep:.3f} | {ep * P:.0f} |")
+
+    print("\n## Parts of a 3D step at h = 1.2 dx, 1024 ranks, pessimistic\n")
+    print("| n per rank | compute | ghost work | latency | bandwidth | copy | reduction | rebuild |")
+    print("|---|---|---|---|---|---|---|---|")
+    for n in (1e4, 1e5, 1e6):
+        t = step_time(n, 1024, 3, 1.2, SCENARIOS["pessimistic"])
+        print(f"| {n:.0e} | " + " | ".join(fmt_t(t[k]) for k in
+              ("compute", "ghost_work", "latency", "bandwidth", "copy", "reduction", "rebuild")) + " |")
+
+    table, census_pts = census_table()
+    if table:
+        print("\n## Halo sizes measured with the Halo class (benchmarks/results/halo_census.csv)\n")
+        print(table)
+
+    if a.no_plot:
+        return
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.4))
+    ns = [10 ** (3 + 0.05 * i) for i in range(81)]
+    styles = {(2, 1.0): ("tab:blue", "--"), (2, 1.2): ("tab:blue", "-"),
+              (3, 1.0): ("tab:red", "--"), (3, 1.2): ("tab:red", "-")}
+    for (dim, h), (col, ls) in styles.items():
+        w = halo_width(h)
+        ax[0].loglog(ns, [ghosts(n, dim, w) / n for n in ns], color=col, ls=ls, label=f"{dim}D, h = {h:g} dx (model)")
+    for dim, h, n, meas in census_pts:
+        col, _ = styles[(dim, h)]
+        ax[0].plot([n], [meas / n], "o" if h == 1.2 else "s", color=col, mfc="none", ms=7)
+    ax[0].set_xlabel("particles per rank n")
+    ax[0].set_ylabel("ghosts / n")
+    ax[0].set_title("Halo per rank (markers: Halo class, lattice)")
+    ax[0].grid(True, which="both", alpha=0.3)
+    ax[0].legend(fontsize=8)
+    for (dim, h), (col, ls) in styles.items():
+        for s, alpha in (("optimistic", 1.0), ("pessimistic", 0.45)):
+            ax[1].semilogx(ns, [efficiency(n, 1024, dim, h, SCENARIOS[s])[0] for n in ns], color=col, ls=ls, alpha=alpha,
+                           label=f"{dim}D, h = {h:g} dx, {s}" if h == 1.2 else None)
+    ax[1].set_xlabel("particles per rank n")
+    ax[1].set_ylabel("parallel efficiency")
+    ax[1].set_title("Weak scaling, 1024 ranks (faint: pessimistic)")
+    ax[1].set_ylim(0, 1.02)
+    ax[1].grid(True, which="both", alpha=0.3)
+    ax[1].legend(fontsize=8)
+    Ps = [2 ** i for i in range(1, 15)]
+    for dim, col in ((2, "tab:blue"), (3, "tab:red")):
+        for N, ls in ((1e7, "--"), (1e8, "-")):
+            for s, alpha in (("optimistic", 1.0), ("pessimistic", 0.45)):
+                ax[2].semilogx(Ps, [efficiency(N / P, P, dim, 1.2, SCENARIOS[s])[0] for P in Ps], color=col, ls=ls,
+                               alpha=alpha, marker=None, label=f"{dim}D, N = {N:.0e}" if s == "optimistic" else None)
+            for P in (64, 1024):
+                ax[2].plot([P], [efficiency(N / P, P, dim, 1.2, SCENARIOS["pessimistic"])[0]], "o", color=col, ms=4)
+    ax[2].set_xlabel("ranks P")
+    ax[2].set_ylabel("parallel efficiency")
+    ax[2].set_title("Strong scaling, h = 1.2 dx (dots: 64, 1024 ranks, pess.)")
+    ax[2].set_ylim(0, 1.02)
+    ax[2].grid(True, which="both", alpha=0.3)
+    ax[2].legend(fontsize=8)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(FIGURE), exist_ok=True)
+    fig.savefig(FIGURE, dpi=110)
+    print(f"\nwrote {os.path.relpath(FIGURE, ROOT)}")
+
+
+if __name__ == "__main__":
+    main()
