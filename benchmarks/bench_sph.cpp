@@ -88,14 +88,14 @@ void BM_Box3D(benchmark::State& state) {
 //   pair kernels (quintic W and F, density summed on the fly): 31 (2D), 34 (3D)
 //   TVF momentum, viscous: 43 (2D), 60 (3D)
 //   EDAC pressure rate: 22 (2D), 28 (3D)
-// Bytes per entry streamed from memory: the 4-byte index, plus the 4-byte F (stored by the
+// Bytes per entry streamed from memory: the 4-byte index, plus the 8-byte F (stored by the
 // kernels pass, loaded by the two others); the neighbour records are reused from cache.
 struct LoopModel {
   double flops2d, flops3d, bytes;
 };
 template <int D>
 void run_loop(benchmark::State& state, const std::string& text, std::vector<std::string> sets, int which) {
-  static const LoopModel models[3] = {{31, 34, 8}, {43, 60, 8}, {22, 28, 8}};
+  static const LoopModel models[3] = {{31, 34, 12}, {43, 60, 12}, {22, 28, 12}};
   omp_set_num_threads(1);
   auto p = Params::from_case(CaseFile::parse(text, "bench.toml", std::move(sets)));
   Solver<D, QuinticSpline> sim(p);
