@@ -343,6 +343,66 @@ def plot(rows, png, title):
     fig.savefig(png, dpi=120)
 
 
+def write_csv(args, stem, rows, cases, threads, load0, t_start, final):
+    """Writes <stem>.csv; called after every row as well (final=False), so that a run stopped
+    from outside leaves what it measured."""
+    load1 = os.getloadavg()
+    elapsed = time.time() - t_start
+    fits = []
+    for case in cases:
+        for t in threads:
+            sel = [r for r in rows if r["case"] == case and r["threads"] == t]
+            if not sel:
+                continue
+            a, b = fit_linear([r["particles"] for r in sel], [r["peak_rss"] for r in sel])
+            fits.append((case, t, a, b))
+            if final:
+                print(f"fit {case} threads={t}: peak RSS = {a / 2**20:.1f} MiB + {b:.0f} B x particles")
+    phase_names = []
+    for r in rows:
+        for k in r["phases"]:
+            if k not in phase_names:
+                phase_names.append(k)
+    cols = ["case", "dim", "threads", "n_side", "fluid", "wall", "particles", "steps", "dt_s", "step_s",
+            "ns_per_pstep", "prog_wall_s", "prog_ns_per_pstep", "child_wall_s", "child_cpu_s", "cpu_ns_per_pstep",
+            "peak_rss_bytes", "bytes_per_particle", "prog_bytes_per_particle", "pairs_per_particle", "list_builds", "load_avg_1min", "others_cores", "disturbed", "runs"] + \
+           [f"{k}_s" for k in phase_names]
+    argv = " ".join(shlex.quote(a) for a in sys.argv[1:])
+    csv = stem + ".csv"
+    with open(csv, "w") as f:
+        f.write(f"# command: /usr/bin/python3 benchmarks/scaling.py {argv}".rstrip() + "\n")
+        f.write(f"# sph: {args.sph}; repository HEAD {git_head()}"
+                + (f"; {args.note}" if args.note else "") + "\n")
+        f.write(f"# {time.strftime('%Y-%m-%d %H:%M %Z')}, {os.cpu_count()} CPUs, load average {load0[0]:.2f} "
+                f"before, {load1[0]:.2f} after, {elapsed:.0f} s in all"
+                + ("" if final else f"; INCOMPLETE: {len(rows)} rows so far") + "\n")
+        f.write("# ns_per_pstep: sum of the phase times of the 'sph: done:' line / (particles x steps), "
+                "particles = fluid + wall; prog_*: the program's wall time, which includes the initial and "
+                "the end snapshot; child_*: as seen from the script, with start-up and set-up; load_avg_1min: "
+                f"of the machine at the start of the run; others_cores: CPU time of all other work on the machine "
+                f"during the run (/proc/stat, with steal) / wall time; disturbed = 1 when that exceeded the cores "
+                f"the run left free by more than 0.1; best of {args.repeat} run(s) per row (+ up to "
+                f"{args.retries} more while disturbed), undisturbed first; runs: how many were made\n")
+        f.write("# peak_rss_bytes: ru_maxrss of the child (os.wait4); bytes_per_particle = peak RSS / particles, "
+                "including the program's fixed overhead; prog_bytes_per_particle: the program's own account of its "
+                "arrays ('sph: memory:' line, newer engines only). Fits peak RSS = a + b particles (least squares over "
+                "the sizes):\n")
+        for case, t, a, b in fits:
+            f.write(f"#   {case} threads={t}: a = {a:.4g} B, b = {b:.4g} B/particle\n")
+        f.write(",".join(cols) + "\n")
+        for r in rows:
+            vals = [r["case"], r["dim"], r["threads"], r["n_side"], r["fluid"], r["wall"], r["particles"],
+                    r["steps"], f"{r['dt']:.4g}", f"{r['step_s']:.4g}", f"{r['ns_per_pstep']:.4g}",
+                    f"{r['prog_wall_s']:.4g}", f"{r['prog_ns_per_pstep']:.4g}", f"{r['child_wall_s']:.4g}",
+                    f"{r['child_cpu_s']:.4g}", f"{r['cpu_ns_per_pstep']:.4g}", r["peak_rss"],
+                    f"{r['bytes_per_particle']:.1f}", f"{r['prog_bytes_per_particle']:.1f}",
+                    f"{r['pairs_per_step'] / r['particles']:.2f}",
+                    r["list_builds"], f"{r['load']:.2f}", f"{r['others_cores']:.2f}", int(r["disturbed"]),
+                    r["runs"]] + [f"{r['phases'].get(k, float('nan')):.4g}" for k in phase_names]
+            f.write(",".join(str(v) for v in vals) + "\n")
+    return csv, elapsed
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -441,6 +501,7 @@ def main():
                     best["runs"] = runs
                     r = best
                     rows.append(r)
+                    write_csv(args, stem, rows, cases, threads, load0, t_start, final=False)
                     ph = ", ".join(f"{k} {v:.3g}" for k, v in r["phases"].items())
                     print(f"{case:8s} N={r['particles']:8d} threads={t} steps={r['steps']:4d}: "
                           f"{r['ns_per_pstep']:7.1f} ns/particle-step in the steps "
@@ -448,58 +509,7 @@ def main():
                           f"peak RSS {r['peak_rss'] / 2**20:.1f} MiB = {r['bytes_per_particle']:.0f} B/particle "
                           f"[{ph} s]; other work {r['others_cores']:.2f} cores"
                           + (" DISTURBED" if r["disturbed"] else "") + f" ({r['runs']} run(s))", flush=True)
-    load1 = os.getloadavg()
-    elapsed = time.time() - t_start
-
-    fits = []
-    for case in cases:
-        for t in threads:
-            sel = [r for r in rows if r["case"] == case and r["threads"] == t]
-            a, b = fit_linear([r["particles"] for r in sel], [r["peak_rss"] for r in sel])
-            fits.append((case, t, a, b))
-            print(f"fit {case} threads={t}: peak RSS = {a / 2**20:.1f} MiB + {b:.0f} B x particles")
-
-    phase_names = []
-    for r in rows:
-        for k in r["phases"]:
-            if k not in phase_names:
-                phase_names.append(k)
-    cols = ["case", "dim", "threads", "n_side", "fluid", "wall", "particles", "steps", "dt_s", "step_s",
-            "ns_per_pstep", "prog_wall_s", "prog_ns_per_pstep", "child_wall_s", "child_cpu_s", "cpu_ns_per_pstep",
-            "peak_rss_bytes", "bytes_per_particle", "prog_bytes_per_particle", "pairs_per_particle", "list_builds", "load_avg_1min", "others_cores", "disturbed", "runs"] + \
-           [f"{k}_s" for k in phase_names]
-    argv = " ".join(shlex.quote(a) for a in sys.argv[1:])
-    csv = stem + ".csv"
-    with open(csv, "w") as f:
-        f.write(f"# command: /usr/bin/python3 benchmarks/scaling.py {argv}".rstrip() + "\n")
-        f.write(f"# sph: {args.sph}; repository HEAD {git_head()}"
-                + (f"; {args.note}" if args.note else "") + "\n")
-        f.write(f"# {time.strftime('%Y-%m-%d %H:%M %Z')}, {os.cpu_count()} CPUs, load average {load0[0]:.2f} "
-                f"before, {load1[0]:.2f} after, {elapsed:.0f} s in all\n")
-        f.write("# ns_per_pstep: sum of the phase times of the 'sph: done:' line / (particles x steps), "
-                "particles = fluid + wall; prog_*: the program's wall time, which includes the initial and "
-                "the end snapshot; child_*: as seen from the script, with start-up and set-up; load_avg_1min: "
-                f"of the machine at the start of the run; others_cores: CPU time of all other work on the machine "
-                f"during the run (/proc/stat, with steal) / wall time; disturbed = 1 when that exceeded the cores "
-                f"the run left free by more than 0.1; best of {args.repeat} run(s) per row (+ up to "
-                f"{args.retries} more while disturbed), undisturbed first; runs: how many were made\n")
-        f.write("# peak_rss_bytes: ru_maxrss of the child (os.wait4); bytes_per_particle = peak RSS / particles, "
-                "including the program's fixed overhead; prog_bytes_per_particle: the program's own account of its "
-                "arrays ('sph: memory:' line, newer engines only). Fits peak RSS = a + b particles (least squares over "
-                "the sizes):\n")
-        for case, t, a, b in fits:
-            f.write(f"#   {case} threads={t}: a = {a:.4g} B, b = {b:.4g} B/particle\n")
-        f.write(",".join(cols) + "\n")
-        for r in rows:
-            vals = [r["case"], r["dim"], r["threads"], r["n_side"], r["fluid"], r["wall"], r["particles"],
-                    r["steps"], f"{r['dt']:.4g}", f"{r['step_s']:.4g}", f"{r['ns_per_pstep']:.4g}",
-                    f"{r['prog_wall_s']:.4g}", f"{r['prog_ns_per_pstep']:.4g}", f"{r['child_wall_s']:.4g}",
-                    f"{r['child_cpu_s']:.4g}", f"{r['cpu_ns_per_pstep']:.4g}", r["peak_rss"],
-                    f"{r['bytes_per_particle']:.1f}", f"{r['prog_bytes_per_particle']:.1f}",
-                    f"{r['pairs_per_step'] / r['particles']:.2f}",
-                    r["list_builds"], f"{r['load']:.2f}", f"{r['others_cores']:.2f}", int(r["disturbed"]),
-                    r["runs"]] + [f"{r['phases'].get(k, float('nan')):.4g}" for k in phase_names]
-            f.write(",".join(str(v) for v in vals) + "\n")
+    csv, elapsed = write_csv(args, stem, rows, cases, threads, load0, t_start, final=True)
     png = stem + ".png"
     plot(rows, png, "SPH step time per particle-step" + (" (quick)" if args.quick else ""))
     print(f"scaling.py: wrote {csv} and {png} ({elapsed:.0f} s)")
