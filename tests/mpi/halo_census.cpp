@@ -83,9 +83,10 @@ int main(int argc, char** argv) {
   migrate(ps, dec, MPI_COMM_WORLD);
   Halo halo(dec, w, MPI_COMM_WORLD);
   halo.plan(ps);
-  // The fields the SPH loops read of a neighbour per step: x, v, v_transport, rho, p, m.
-  halo.exchange(ps, {"position", "velocity", "transport_velocity", "density", "pressure", "mass"});
-  const int per_ghost = 3 * dim + 3;
+  // The fields the SPH loops read of a neighbour that change every step: x, v, v_transport,
+  // rho, p (mass and kind travel once per plan).
+  halo.exchange(ps, {"position", "velocity", "transport_velocity", "density", "pressure"});
+  const int per_ghost = 3 * dim + 2;
   double g = static_cast<double>(halo.n_ghosts()), own = static_cast<double>(halo.n_owned());
   double peers = static_cast<double>(halo.neighbour_ranks().size()), bytes = static_cast<double>(halo.last_bytes());
   double gsum = 0, gmin = 0, gmax = 0, nsum = 0, psum = 0, bsum = 0;

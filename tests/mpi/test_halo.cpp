@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <tuple>
 
 #include "mpi_test_util.hpp"
@@ -82,6 +83,8 @@ void run_case(const Case& c) {
                      D == 3 ? ps.ptr("position", 2)[j] : 0.0);
   std::sort(want.begin(), want.end());
   std::sort(got.begin(), got.end());
+  std::printf("%s: rank %d owns %zu, %zu ghosts (brute force %zu), %zu peer ranks\n", c.name, me, n_owned,
+              got.size(), want.size(), halo.neighbour_ranks().size());
   EXPECT_EQ(got.size(), want.size()) << "rank " << me;
   EXPECT_TRUE(got == want) << "rank " << me << ": ghost set differs from brute force";
   if (P == 1 && !c.dom.periodic[0] && !c.dom.periodic[1] && !c.dom.periodic[2]) { EXPECT_EQ(halo.n_ghosts(), 0u); }

@@ -132,12 +132,20 @@ TEST(Reductions, MinMaxSumEqualTheSerialValues) {
 TEST(Reductions, DeterministicSumIsTheSerialExactSumBitForBit) {
   const int P = t::size(), me = t::rank();
   const std::size_t N = 100003;
-  auto all = wide(N, 23);
-  // Mostly moderate values with a few huge cancelling ones: a plain sum depends on the order.
+  // Moderate values, and huge ones with their negatives elsewhere in the array (on other ranks
+  // for P > 1): the exact sum is that of the moderate values, a plain sum depends on the order.
   std::mt19937_64 g(9);
   std::uniform_real_distribution<double> uu(-1, 1);
-  for (std::size_t i = 0; i < N; ++i)
-    if (i % 7) all[i] = uu(g);
+  std::vector<double> all(N);
+  for (auto& x : all) x = uu(g);
+  const auto huge = wide(N / 20, 23);
+  std::vector<std::size_t> at(N);  // distinct places for the pairs
+  std::iota(at.begin(), at.end(), std::size_t{0});
+  std::shuffle(at.begin(), at.end(), g);
+  for (std::size_t k = 0; k < huge.size(); ++k) {
+    all[at[2 * k]] = huge[k];
+    all[at[2 * k + 1]] = -huge[k];
+  }
   std::vector<double> mine;
   for (std::size_t i = me; i < N; i += P) mine.push_back(all[i]);
   std::shuffle(mine.begin(), mine.end(), g);
@@ -146,7 +154,12 @@ TEST(Reductions, DeterministicSumIsTheSerialExactSumBitForBit) {
   // The bits, for comparison between runs with other rank counts in the log.
   std::uint64_t bits;
   std::memcpy(&bits, &par, sizeof bits);
-  if (me == 0) std::printf("deterministic sum on %d rank(s): %.17g (0x%016llx)\n", P, par, static_cast<unsigned long long>(bits));
+  double plain = 0;
+  for (double v : mine) plain += v;
+  plain = global_sum(plain, MPI_COMM_WORLD);
+  if (me == 0)
+    std::printf("deterministic sum on %d rank(s): %.17g (0x%016llx); plain MPI sum %.17g\n", P, par,
+                static_cast<unsigned long long>(bits), plain);
   // One value per rank.
   std::vector<double> per(P);
   for (int q = 0; q < P; ++q) per[q] = 0.1 * (q + 1) + 1e-17 * q;
