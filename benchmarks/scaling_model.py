@@ -133,8 +133,8 @@ def run_census(build):
     if not os.path.exists(exe) or not mpiexec:
         sys.exit(f"scaling_model.py: needs {exe} (scripts/run-mpi-tests.sh builds it) and mpiexec")
     rows = []
-    configs = [(2, 4, m, h) for m in (32, 100) for h in (1.0, 1.2)] + \
-              [(3, 8, m, h) for m in (10, 16, 22) for h in (1.0, 1.2)]
+    configs = [(2, 4, m, h) for m in (32, 100, 316) for h in (1.0, 1.2)] + \
+              [(3, 8, m, h) for m in (10, 22, 32) for h in (1.0, 1.2)]
     for dim, ranks, m, h in configs:
         cmd = [mpiexec, "-n", str(ranks), "--oversubscribe", "--allow-run-as-root", exe,
                "--dim", str(dim), "--m", str(m), "--h", str(h)]
