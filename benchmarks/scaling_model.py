@@ -30,12 +30,31 @@ SKIN = 0.25     # Verlet skin [h] (sph.neighbour_skin default)
 def halo_width(h_over_dx):
     return (SUPPORT + SKIN) * h_over_dx
 
-# Compute cost per particle-step on one core [s], docs/performance.md (bench_sph, 1 thread):
-# Cavity2D N = 100 at h = 1.2 dx: 2.82 ms / 11 664 particles; Box3D 30^3 at h = dx: 21.9 ms /
-# 27 000. The other two are derived: 2D at h = dx is 1.2x cheaper (measured ratio quoted there),
-# 3D at h = 1.2 dx has 1.2^3 more pairs (all cost taken as per pair: an upper estimate).
-COST = {(2, 1.2): 2.82e-3 / 11664, (2, 1.0): 2.82e-3 / 11664 / 1.2,
-        (3, 1.0): 21.9e-3 / 27000, (3, 1.2): 21.9e-3 / 27000 * 1.2 ** 3}
+# Compute cost per particle-step on one core [s]: benchmarks/results/scaling.csv (benchmarks/
+# scaling.py, docs/performance.md), one thread, the median of the runs with about 1e5 particles
+# or more (>= 9e4):
+# the 2D cavity (cases/cavity, h = 1.2 dx) and the 3D periodic box (h = dx). The other two are
+# derived: 2D at h = dx 1.2x cheaper (the ratio measured when the default went to 1.2 dx,
+# docs/performance.md before issue 5), 3D at h = 1.2 dx with 1.2^3 more pairs (all cost taken
+# as per pair: an upper estimate). Fallback when the CSV is missing: the values of 2026-12-16.
+SCALING_CSV = os.path.join(ROOT, "benchmarks", "results", "scaling.csv")
+
+
+def measured_costs():
+    got = {"cavity2d": [], "box3d": []}
+    if os.path.exists(SCALING_CSV):
+        with open(SCALING_CSV) as fh:
+            for r in csv.DictReader(line for line in fh if not line.startswith("#")):
+                if r["case"] in got and r["threads"] == "1" and int(r["particles"]) >= 90000 and r["disturbed"] == "0":
+                    got[r["case"]].append(float(r["ns_per_pstep"]) * 1e-9)
+    def median(v, fallback):
+        v = sorted(v)
+        return v[len(v) // 2] if v else fallback
+    return median(got["cavity2d"], 362.9e-9), median(got["box3d"], 1454e-9)
+
+
+_C2, _C3 = measured_costs()
+COST = {(2, 1.2): _C2, (2, 1.0): _C2 / 1.2, (3, 1.0): _C3, (3, 1.2): _C3 * 1.2 ** 3}
 COST_SOURCE = {(2, 1.2): "measured", (2, 1.0): "derived", (3, 1.0): "measured", (3, 1.2): "derived"}
 
 # Doubles per ghost per step: x, v, v_transport after the drift (3 D), density after the
@@ -175,67 +194,99 @@ def census_table():
 
 
 def fmt_t(s):
-    return f"{s * 1e3:.3g} ms" if s >= 1e-3 else f"{s * 1e6:.3g} us"
+    if s >= 1.0:
+        return f"{s:.3g} s"
+    return f"{s * 1e3:.3g} ms" if s >= 1e-3 else f"{s * 1e6:.3g} µs"
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--census", metavar="BUILD", help="measure halo sizes first (build folder with -DSPHDEM_WITH_MPI=ON)")
-    ap.add_argument("--no-plot", action="store_true")
-    a = ap.parse_args()
-    if a.census:
-        run_census(a.census)
+def pow10(n):
+    e = math.log10(n)
+    return f"10^{e:.0f}" if abs(e - round(e)) < 1e-9 else f"{n:,.0f}".replace(",", " ")
 
-    print("## Halo size per rank (model: Steiner formula, w = (3 + 0.25) h)\n")
-    print("| dim | h/dx | w/dx | n per rank | ghosts | ghosts/n | bytes per step | messages per step |")
-    print("|---|---|---|---|---|---|---|---|")
+
+def tables():
+    """The model's tables (Markdown), by name: the blocks of docs/scaling.md."""
+    t = {}
+    rows = ["| dim | h/dx | w/dx | n per rank | ghosts g | g/n | bytes per step | messages per step |",
+            "|---|---|---|---|---|---|---|---|"]
     for dim in (2, 3):
         for h in (1.0, 1.2):
             w = halo_width(h)
             for n in (1e4, 1e5, 1e6):
                 g = ghosts(n, dim, w)
                 b = 8 * doubles_per_ghost(dim) * g
-                print(f"| {dim}D | {h:g} | {w:.3g} | {n:.0e} | {g:,.0f} | {g / n:.3f} | {b / 1e6:.3g} MB | "
-                      f"{ROUNDS * NEIGHBOURS[dim]} |")
-
-    print("\n## Weak scaling: efficiency at fixed particles per rank (64 / 1024 ranks)\n")
-    print("| dim | h/dx | cost/particle-step | n per rank | step (compute) | comm+ghost at 1024 (pess.) | E 64 opt | E 64 pess | E 1024 opt | E 1024 pess |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+                rows.append(f"| {dim}D | {h:g} | {w:.3g} | {pow10(n)} | {g:,.0f} | {g / n:.3g} | {b / 1e6:.3g} MB | "
+                            f"{ROUNDS * NEIGHBOURS[dim]} |".replace(",", " "))
+    t["halo"] = "\n".join(rows)
+    rows = ["| dim | h/dx | cost per particle-step | n per rank | compute per step | overhead at 1024 (pess.) | E 64 opt | E 64 pess | E 1024 opt | E 1024 pess |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for dim in (2, 3):
         for h in (1.0, 1.2):
             for n in (1e4, 1e5, 1e6):
                 e = {(P, s): efficiency(n, P, dim, h, SCENARIOS[s])[0] for P in (64, 1024) for s in SCENARIOS}
-                t = step_time(n, 1024, dim, h, SCENARIOS["pessimistic"])
-                print(f"| {dim}D | {h:g} | {COST[(dim, h)] * 1e6:.3g} us ({COST_SOURCE[(dim, h)]}) | {n:.0e} | "
-                      f"{fmt_t(t['compute'])} | {fmt_t(t['total'] - t['compute'])} | "
-                      f"{e[(64, 'optimistic')]:.3f} | {e[(64, 'pessimistic')]:.3f} | "
-                      f"{e[(1024, 'optimistic')]:.3f} | {e[(1024, 'pessimistic')]:.3f} |")
-
-    print("\n## Strong scaling: fixed total N\n")
-    print("| dim | h/dx | N | ranks | n per rank | ghosts/n | step | E opt | E pess | speed-up (pess.) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+                st = step_time(n, 1024, dim, h, SCENARIOS["pessimistic"])
+                rows.append(f"| {dim}D | {h:g} | {COST[(dim, h)] * 1e6:.3g} µs ({COST_SOURCE[(dim, h)]}) | {pow10(n)} | "
+                            f"{fmt_t(st['compute'])} | {fmt_t(st['total'] - st['compute'])} | "
+                            f"{e[(64, 'optimistic')]:.3f} | {e[(64, 'pessimistic')]:.3f} | "
+                            f"{e[(1024, 'optimistic')]:.3f} | {e[(1024, 'pessimistic')]:.3f} |")
+    t["weak"] = "\n".join(rows)
+    rows = ["| n per rank | compute | ghost work | latency | bandwidth | copy | dt reduction | rebuild |",
+            "|---|---|---|---|---|---|---|---|"]
+    for n in (1e4, 1e5, 1e6):
+        st = step_time(n, 1024, 3, 1.2, SCENARIOS["pessimistic"])
+        rows.append(f"| {pow10(n)} | " + " | ".join(fmt_t(st[k]) for k in
+                    ("compute", "ghost_work", "latency", "bandwidth", "copy", "reduction", "rebuild")) + " |")
+    t["parts"] = "\n".join(rows)
+    rows = ["| dim | h/dx | N | ranks | n per rank | g/n | step (pess.) | E opt | E pess | speed-up (pess.) |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for dim in (2, 3):
         for h in (1.0, 1.2):
             for N in (1e7, 1e8):
                 for P in (64, 1024):
                     n = N / P
                     eo = efficiency(n, P, dim, h, SCENARIOS["optimistic"])[0]
-                    ep, t = efficiency(n, P, dim, h, SCENARIOS["pessimistic"])
-                    print(f"| {dim}D | {h:g} | {N:.0e} | {P} | {n:,.0f} | {t['ghosts'] / n:.3f} | {fmt_t(t['total'])} | "
-                          f"{eo:.3f} | {ep:.3f} | {ep * P:.0f} |")
+                    ep, st = efficiency(n, P, dim, h, SCENARIOS["pessimistic"])
+                    rows.append(f"| {dim}D | {h:g} | {pow10(N)} | {P} | {n:,.0f} | {st['ghosts'] / n:.3g} | "
+                                f"{fmt_t(st['total'])} | {eo:.3f} | {ep:.3f} | {ep * P:.0f} |".replace(",", " "))
+    t["strong"] = "\n".join(rows)
+    census, _ = census_table()
+    if census:
+        t["census"] = census
+    return t
 
-    print("\n## Parts of a 3D step at h = 1.2 dx, 1024 ranks, pessimistic\n")
-    print("| n per rank | compute | ghost work | latency | bandwidth | copy | reduction | rebuild |")
-    print("|---|---|---|---|---|---|---|---|")
-    for n in (1e4, 1e5, 1e6):
-        t = step_time(n, 1024, 3, 1.2, SCENARIOS["pessimistic"])
-        print(f"| {n:.0e} | " + " | ".join(fmt_t(t[k]) for k in
-              ("compute", "ghost_work", "latency", "bandwidth", "copy", "reduction", "rebuild")) + " |")
 
-    table, census_pts = census_table()
-    if table:
-        print("\n## Halo sizes measured with the Halo class (benchmarks/results/halo_census.csv)\n")
-        print(table)
+def update_doc(path, blocks):
+    """Replaces every <!-- BEGIN scaling_model:NAME --> ... <!-- END scaling_model:NAME --> block."""
+    with open(path) as fh:
+        text = fh.read()
+    for name, body in blocks.items():
+        b, e = f"<!-- BEGIN scaling_model:{name} -->", f"<!-- END scaling_model:{name} -->"
+        i, j = text.find(b), text.find(e)
+        if i < 0 or j < i:
+            sys.exit(f"scaling_model.py: {path} has no block '{b}' ... '{e}'")
+        text = text[:i + len(b)] + "\n" + body + "\n" + text[j:]
+    with open(path, "w") as fh:
+        fh.write(text)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--census", metavar="BUILD", help="measure halo sizes first (build folder with -DSPHDEM_WITH_MPI=ON)")
+    ap.add_argument("--update-doc", action="store_true", help="rewrite the model's tables in docs/scaling.md")
+    ap.add_argument("--no-plot", action="store_true")
+    a = ap.parse_args()
+    if a.census:
+        run_census(a.census)
+    t = tables()
+    titles = dict(halo="Halo size per rank", weak="Weak scaling (fixed particles per rank)",
+                  parts="Parts of a 3D step, h = 1.2 dx, 1024 ranks, pessimistic",
+                  strong="Strong scaling (fixed total)", census="Halo sizes measured with the Halo class")
+    for name, body in t.items():
+        print(f"## {titles[name]}\n\n{body}\n")
+    if a.update_doc:
+        update_doc(os.path.join(ROOT, "docs", "scaling.md"), t)
+        print("updated docs/scaling.md")
+    _, census_pts = census_table()
 
     if a.no_plot:
         return
@@ -263,7 +314,7 @@ def main():
                            label=f"{dim}D, h = {h:g} dx, {s}" if h == 1.2 else None)
     ax[1].set_xlabel("particles per rank n")
     ax[1].set_ylabel("parallel efficiency")
-    ax[1].set_title("Weak scaling, 1024 ranks (faint: pessimistic)")
+    ax[1].set_title("Weak scaling, 1024 ranks (dashed: h = dx; faint: pess.)")
     ax[1].set_ylim(0, 1.02)
     ax[1].grid(True, which="both", alpha=0.3)
     ax[1].legend(fontsize=8)
