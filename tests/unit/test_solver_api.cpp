@@ -193,3 +193,53 @@ TEST(Solver, RecomputedPairGradientsAgreeWithStoredOnes) {
     EXPECT_EQ(a->time(), b->time()) << what;
   }
 }
+
+// The vectorised stress-form momentum loop (paper eqs. 4-5 with the Morris viscosity and
+// Monaghan's artificial viscosity) against a brute-force O(N^2) sum written from the equations,
+// on a perturbed periodic lattice carrying a Taylor-Green vortex (shear, and approaching pairs
+// for the artificial viscosity): the
+// accelerations the solver computes on its initial state agree to 1e-10 of their largest value.
+#include "sphdem/sph/kernels.hpp"
+TEST(Solver, StressFormMomentumMatchesBruteForce) {
+  for (const double alpha : {0.0, 0.1}) {
+    auto sim = make(kPeriodic, {"sph.momentum=\"stress_morris\"", "fluid.viscosity=1e-4",
+                                "fluid.artificial_viscosity=" + std::to_string(alpha), "sph.h_over_dx=1.2",
+                                "initial.velocity_field=\"taylor_green\"", "initial.velocity_amplitude=0.01"});
+    const auto& ps = sim->particles();
+    const auto& p = sim->params();
+    const std::size_t n = ps.size();
+    const double *x = ps.ptr("position", 0), *y = ps.ptr("position", 1);
+    const double *u = ps.ptr("velocity", 0), *v = ps.ptr("velocity", 1);
+    const double *rho = ps.ptr("density"), *pr = ps.ptr("pressure"), *m = ps.ptr("mass");
+    const double *ax = ps.ptr("acceleration", 0), *ay = ps.ptr("acceleration", 1);
+    const QuinticSpline<2> kern(p.h);
+    const double L = 0.01, rc = 3.0 * p.h, eta2 = 0.01 * p.h * p.h;
+    double amax = 0, err = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      double bx = 0, by = 0;
+      for (std::size_t j = 0; j < n; ++j) {
+        if (j == i) continue;
+        double dx = x[i] - x[j], dy = y[i] - y[j];
+        dx -= L * std::round(dx / L);
+        dy -= L * std::round(dy / L);
+        const double r2 = dx * dx + dy * dy;
+        if (r2 >= rc * rc) continue;
+        const double F = kern.F(std::sqrt(r2));
+        const double vx = u[i] - u[j], vy = v[i] - v[j], vdotx = vx * dx + vy * dy;
+        double press = pr[i] / (rho[i] * rho[i]) + pr[j] / (rho[j] * rho[j]);
+        if (alpha > 0 && vdotx < 0) press += -alpha * p.c0 * p.h * vdotx / (r2 + eta2) / (0.5 * (rho[i] + rho[j]));
+        const double visc = p.nu * (rho[i] + rho[j]) / (rho[i] * rho[j]) * r2 * F / (r2 + eta2);
+        bx += m[j] * (-press * F * dx + visc * vx);
+        by += m[j] * (-press * F * dy + visc * vy);
+      }
+      amax = std::max({amax, std::abs(bx), std::abs(by)});
+      err = std::max({err, std::abs(bx - ax[i]), std::abs(by - ay[i])});
+    }
+    EXPECT_GT(amax, 0.0);
+    // The velocity-dependent terms must matter here, or the test would not check them.
+    double vterm = 0;
+    for (std::size_t i = 0; i < n; ++i) vterm = std::max(vterm, std::abs(u[i]) + std::abs(v[i]));
+    EXPECT_GT(vterm, 0.005);
+    EXPECT_LT(err, 1e-10 * amax) << "alpha = " << alpha << ": max |a - a_brute| = " << err << " of " << amax;
+  }
+}

@@ -341,7 +341,7 @@ class Solver final : public Simulation {
     m.push_back({"particle fields", fields});
     m.push_back({"neighbour list and cells", cells_.bytes()});
     m.push_back({"pair kernel gradients", pf_.capacity() * sizeof(simd::PairReal)});
-    m.push_back({"neighbour records", tvf_pack_.bytes() + edac_pack_.bytes()});
+    m.push_back({"neighbour records", tvf_pack_.bytes() + edac_pack_.bytes() + stress_pack_.bytes()});
     std::size_t work = rho_new_.capacity() * sizeof(double) + kind_.capacity();
     for (const auto& xb : x_built_) work += xb.capacity() * sizeof(double);
     m.push_back({"work arrays", work});
@@ -1029,53 +1029,87 @@ class Solver final : public Simulation {
   }
 
   void forces_stress() {
+    // Neighbour records: position, velocity, mass, p / rho^2, density.
+    const std::size_t n = ps_.size();
+    auto& pk = stress_pack_;
+    pk.resize(n);
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int d = 0; d < D; ++d) {
+        pk.set(i, d, x_[d][i]);
+        pk.set(i, D + d, v_[d][i]);
+      }
+      pk.set(i, 2 * D, m_[i]);
+      pk.set(i, 2 * D + 1, p_field_[i] / (rho_[i] * rho_[i]));
+      pk.set(i, 2 * D + 2, rho_[i]);
+    }
     // Terms a scene does not need are compiled out: viscosity when nu = 0, artificial viscosity
     // when alpha = 0.
     const bool visc = p_.nu > 0, av = p_.alpha_av > 0;
-    if (visc) av ? forces_stress_loop<true, true>() : forces_stress_loop<true, false>();
-    else av ? forces_stress_loop<false, true>() : forces_stress_loop<false, false>();
+    if (inline_f_) {
+      if (visc) av ? stress_dispatch<true, true, true>() : stress_dispatch<true, false, true>();
+      else av ? stress_dispatch<false, true, true>() : stress_dispatch<false, false, true>();
+    } else {
+      if (visc) av ? stress_dispatch<true, true, false>() : stress_dispatch<true, false, false>();
+      else av ? stress_dispatch<false, true, false>() : stress_dispatch<false, false, false>();
+    }
   }
-  template <bool Viscous, bool AV>
+  template <bool Viscous, bool AV, bool InlineF>
+  void stress_dispatch() {
+    if (periodic_) forces_stress_loop<true, Viscous, AV, InlineF>();
+    else forces_stress_loop<false, Viscous, AV, InlineF>();
+  }
+  // The paper's eqs. 4-5: symmetric pressure gradient sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) F dx,
+  // the Morris et al. (1997) eq. 8 viscosity (mu_i + mu_j)/(rho_i rho_j) r^2 F/(r^2 + eta^2) v_ij,
+  // and Monaghan's (1992) artificial viscosity for approaching pairs, as a branch-free vector
+  // loop: padding entries (j = i) have dx = 0 and v_ij = 0 and add exact zeros, entries beyond the
+  // support have F = 0.
+  template <bool Periodic, bool Viscous, bool AV, bool InlineF>
   void forces_stress_loop() {
+    using simd::Vec;
     const std::size_t n = ps_.size();
-    [[maybe_unused]] const double h = p_.h, nu = p_.nu, eta2 = 0.01 * h * h, alpha = p_.alpha_av, c0 = p_.c0;
-
-    const Kern kern(h);
-    const double rc2 = rc_ * rc_;
+    const double h = p_.h;
+    const std::uint32_t* __restrict list = cells_.list();
+    const std::size_t* __restrict start = cells_.starts();
+    const std::size_t* __restrict stop = cells_.stops();
+    const simd::PairReal* __restrict pf = pf_.data();
+    const auto& pk = stress_pack_;
     double vmax = 0, amax = 0;
 #pragma omp parallel for schedule(static) reduction(max : vmax, amax)
     for (std::size_t i = 0; i < n; ++i) {
       if (kind_[i] != 0) continue;
-      const double rhoi = rho_[i], Pi = p_field_[i] / (rhoi * rhoi);
-      double ai[D] = {};
-      for (std::size_t k = cells_.begin(i); k < cells_.end(i); ++k) {
-        const std::size_t j = cells_.at(k);
-        if (j == i) continue;
-        double dx[D];
-        disp(i, j, dx);
-        double r2 = 0, vdotx = 0;
-        for (int d = 0; d < D; ++d) {
-          r2 += dx[d] * dx[d];
-          vdotx += (v_[d][i] - v_[d][j]) * dx[d];
-        }
-        const double F = inline_f_ ? (r2 < rc2 ? kern.F(std::sqrt(r2)) : 0.0) : double(pf_[k]);
-        if (F == 0.0) continue;
-        const double rhoj = rho_[j], mj = m_[j];
-        double press = Pi + p_field_[j] / (rhoj * rhoj);
+      [[maybe_unused]] const Kern kern = kern_;
+      const double rho_i = rho_[i];
+      const Vec rhoi = Vec::all(rho_i), Pi = Vec::all(p_field_[i] / (rho_i * rho_i));
+      const Vec eta2 = Vec::all(0.01 * h * h), zero = Vec::zero();
+      [[maybe_unused]] const Vec nu = Vec::all(p_.nu), av_coef = Vec::all(-p_.alpha_av * p_.c0 * h);
+      Vec xi[D], vi[D], acc[D];
+      for (int d = 0; d < D; ++d) { xi[d] = Vec::all(x_[d][i]); vi[d] = Vec::all(v_[d][i]); acc[d] = zero; }
+      for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
+        Vec q[2 * D + 3];
+        pk.load(list + k, q);
+        Vec dx[D], vij[D];
+        for (int d = 0; d < D; ++d) { dx[d] = xi[d] - q[d]; vij[d] = vi[d] - q[D + d]; }
+        if constexpr (Periodic) cells_.wrap_dx(dx);
+        Vec r2 = dx[0] * dx[0], vdotx = vij[0] * dx[0];
+        for (int d = 1; d < D; ++d) { r2 = fma(dx[d], dx[d], r2); vdotx = fma(vij[d], dx[d], vdotx); }
+        const Vec F = pair_f<InlineF>(r2, pf + k, kern), mj = q[2 * D], rhoj = q[2 * D + 2];
+        Vec press = Pi + q[2 * D + 1];
+        [[maybe_unused]] Vec inv_r2e;
+        if constexpr (AV || Viscous) inv_r2e = recip(r2 + eta2);
         if constexpr (AV)
-          if (vdotx < 0) press += -alpha * c0 * h * vdotx / (r2 + eta2) / (0.5 * (rhoi + rhoj));
+          press = press + select(vdotx < zero, av_coef * vdotx * inv_r2e * recip(Vec::all(0.5) * (rhoi + rhoj)), zero);
+        const Vec pF = mj * press * F;
         if constexpr (Viscous) {
-          // Morris et al. (1997) eq. 8: (mu_i + mu_j)/(rho_i rho_j) x.gradW/(r^2 + eta^2) v_ij
-          const double visc = nu * (rhoi + rhoj) / (rhoi * rhoj) * r2 * F / (r2 + eta2);
-          for (int a = 0; a < D; ++a)
-            ai[a] += mj * (-press * F * dx[a] + visc * (v_[a][i] - v_[a][j]));
+          const Vec visc = mj * nu * (rhoi + rhoj) * recip(rhoi * rhoj) * r2 * F * inv_r2e;
+          for (int a = 0; a < D; ++a) acc[a] = fma(visc, vij[a], acc[a] - pF * dx[a]);
         } else {
-          for (int a = 0; a < D; ++a) ai[a] += mj * (-press * F * dx[a]);
+          for (int a = 0; a < D; ++a) acc[a] = acc[a] - pF * dx[a];
         }
       }
       double a2 = 0, v2 = 0;
       for (int d = 0; d < D; ++d) {
-        a_[d][i] = ai[d] + p_.gravity[d] + fext_[d][i] / m_[i];
+        a_[d][i] = acc[d].sum() + p_.gravity[d] + fext_[d][i] / m_[i];
         a2 += a_[d][i] * a_[d][i];
         v2 += v_[d][i] * v_[d][i];
       }
@@ -1163,6 +1197,7 @@ class Solver final : public Simulation {
   std::vector<simd::PairReal> pf_;  // F of every list entry of the fluid rows (pair_kernels)
   simd::Packed<3 * D + 3> tvf_pack_;  // neighbour records of the TVF momentum loop
   simd::Packed<2 * D + 2> edac_pack_;  // and of the EDAC pressure-rate loop
+  simd::Packed<2 * D + 3> stress_pack_;  // and of the stress-form momentum loop
   std::array<std::vector<double>, D> x_built_;
   std::array<double, D> wall_lo_{}, wall_hi_{};
   bool moving_walls_ = false;
