@@ -243,3 +243,42 @@ TEST(Solver, StressFormMomentumMatchesBruteForce) {
     EXPECT_LT(err, 1e-10 * amax) << "alpha = " << alpha << ": max |a - a_brute| = " << err << " of " << amax;
   }
 }
+
+// The vectorised continuity rate (paper eq. 3) with the delta-SPH diffusion (Fourtakas et al.
+// 2019 hydrostatic correction) against a brute-force O(N^2) sum, on a perturbed periodic lattice
+// with a Taylor-Green velocity field and gravity: the rates agree to 1e-10 of the largest.
+TEST(Solver, ContinuityRateMatchesBruteForce) {
+  auto sim = make(kPeriodic, {"sph.momentum=\"stress_morris\"", "sph.density=\"continuity\"", "sph.density_diffusion=0.1",
+                              "sph.h_over_dx=1.2", "body_force.gravity=[0.0, -9.81]",
+                              "initial.velocity_field=\"taylor_green\"", "initial.velocity_amplitude=0.01"});
+  const auto& ps = sim->particles();
+  const auto& p = sim->params();
+  const std::size_t n = ps.size();
+  const double *x = ps.ptr("position", 0), *y = ps.ptr("position", 1);
+  const double *u = ps.ptr("velocity", 0), *v = ps.ptr("velocity", 1);
+  const double *rho = ps.ptr("density"), *m = ps.ptr("mass"), *rate = ps.ptr("density_rate");
+  const QuinticSpline<2> kern(p.h);
+  const double L = 0.01, rc = 3.0 * p.h, eta2 = 0.01 * p.h * p.h, dcoef = 2.0 * p.delta * p.h * p.c0;
+  double big = 0, err = 0, dmax = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double s = 0, diff = 0;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j == i) continue;
+      double dx = x[i] - x[j], dy = y[i] - y[j];
+      dx -= L * std::round(dx / L);
+      dy -= L * std::round(dy / L);
+      const double r2 = dx * dx + dy * dy;
+      if (r2 >= rc * rc) continue;
+      const double F = kern.F(std::sqrt(r2)), Vj = m[j] / rho[j];
+      s += Vj * ((u[i] - u[j]) * dx + (v[i] - v[j]) * dy) * F;
+      const double drho_h = -p.rho0 * (p.gravity[0] * dx + p.gravity[1] * dy) / (p.c0 * p.c0);
+      diff += Vj * (rho[j] - rho[i] - drho_h) * r2 * (-F) / (r2 + eta2);
+    }
+    const double want = rho[i] * s + dcoef * diff;
+    big = std::max(big, std::abs(want));
+    dmax = std::max(dmax, std::abs(dcoef * diff));
+    err = std::max(err, std::abs(want - rate[i]));
+  }
+  EXPECT_GT(dmax, 1e-3 * big) << "the diffusion term must matter here";
+  EXPECT_LT(err, 1e-10 * big) << "max |rate - brute| = " << err << " of " << big;
+}

@@ -341,7 +341,7 @@ class Solver final : public Simulation {
     m.push_back({"particle fields", fields});
     m.push_back({"neighbour list and cells", cells_.bytes()});
     m.push_back({"pair kernel gradients", pf_.capacity() * sizeof(simd::PairReal)});
-    m.push_back({"neighbour records", tvf_pack_.bytes() + edac_pack_.bytes() + stress_pack_.bytes()});
+    m.push_back({"neighbour records", tvf_pack_.bytes() + edac_pack_.bytes() + stress_pack_.bytes() + cont_pack_.bytes()});
     std::size_t work = rho_new_.capacity() * sizeof(double) + kind_.capacity();
     for (const auto& xb : x_built_) work += xb.capacity() * sizeof(double);
     m.push_back({"work arrays", work});
@@ -716,45 +716,81 @@ class Solver final : public Simulation {
       if (kind_[i] == 0) rho_[i] = rho_new_[i];
   }
 
+  // Continuity (paper eq. 3), d rho_i/dt = rho_i sum_j V_j (u_i - u_j).dx F, with the optional
+  // delta-SPH diffusion; a branch-free vector loop over packed records (padding entries have
+  // dx = 0 and add exact zeros).
   void compute_density_rate() {
     const std::size_t n = ps_.size();
-    const double h = p_.h;
-    const Kern kern(h);
-    const double rc2 = rc_ * rc_;
-
-    std::array<const double*, D> adv;
-    for (int d = 0; d < D; ++d) adv[d] = vt_[d] ? vt_[d] : v_[d];
     const double ramp = wall_factor();
-    const double eta2 = 0.01 * h * h, dcoef = 2.0 * p_.delta * h * p_.c0;
+    // Neighbour records: position, divergence velocity (fluid: the advection velocity, which is
+    // the transport velocity under TVF since that is what moves the particles; walls: their own
+    // velocity, not the no-slip mirror, Adami et al. 2012), volume, density, 1 for fluid.
+    auto& pk = cont_pack_;
+    pk.resize(n);
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int d = 0; d < D; ++d) {
+        pk.set(i, d, x_[d][i]);
+        pk.set(i, D + d, kind_[i] == 0 ? (vt_[d] ? vt_[d][i] : v_[d][i]) : ramp * vw_[d][i]);
+      }
+      pk.set(i, 2 * D, m_[i] / rho_[i]);
+      pk.set(i, 2 * D + 1, rho_[i]);
+      pk.set(i, 2 * D + 2, kind_[i] == 0 ? 1.0 : 0.0);
+    }
+    const bool diff = p_.delta > 0;
+    if (inline_f_) diff ? cont_dispatch<true, true>() : cont_dispatch<false, true>();
+    else diff ? cont_dispatch<true, false>() : cont_dispatch<false, false>();
+  }
+  template <bool Diffusion, bool InlineF>
+  void cont_dispatch() {
+    if (periodic_) density_rate_loop<true, Diffusion, InlineF>();
+    else density_rate_loop<false, Diffusion, InlineF>();
+  }
+  template <bool Periodic, bool Diffusion, bool InlineF>
+  void density_rate_loop() {
+    using simd::Vec;
+    const std::size_t n = ps_.size();
+    const double h = p_.h;
+    const std::uint32_t* __restrict list = cells_.list();
+    const std::size_t* __restrict start = cells_.starts();
+    const std::size_t* __restrict stop = cells_.stops();
+    const simd::PairReal* __restrict pf = pf_.data();
+    const auto& pk = cont_pack_;
+    const double dcoef = 2.0 * p_.delta * h * p_.c0;
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       if (kind_[i] != 0) continue;
-      double s = 0, diff = 0;
-      for (std::size_t k = cells_.begin(i); k < cells_.end(i); ++k) {
-        const std::size_t j = cells_.at(k);
-        if (j == i) continue;
-        double dx[D];
-        disp(i, j, dx);
-        double r2 = 0, vdotx = 0;
-        for (int d = 0; d < D; ++d) r2 += dx[d] * dx[d];
-        const double F = inline_f_ ? (r2 < rc2 ? kern.F(std::sqrt(r2)) : 0.0) : double(pf_[k]);
-        if (F == 0.0) continue;
-        // Particles move with the transport velocity under TVF, so that is what compresses them.
-        // Walls enter with their own velocity, not the no-slip mirror (Adami et al. 2012).
-        if (kind_[j] == 0) for (int d = 0; d < D; ++d) vdotx += (adv[d][i] - adv[d][j]) * dx[d];
-        else for (int d = 0; d < D; ++d) vdotx += (adv[d][i] - ramp * vw_[d][j]) * dx[d];
-        const double Vj = m_[j] / rho_[j];
-        s += Vj * vdotx * F;  // paper eq. 3
-        if (dcoef > 0 && kind_[j] == 0) {
-          // Fourtakas et al. (2019): diffuse only the departure from the hydrostatic density
-          // difference rho0 g.(x_j - x_i) / c0^2, so a fluid at rest stays at rest.
-          double gdx = 0;
-          for (int d = 0; d < D; ++d) gdx += p_.gravity[d] * dx[d];
-          const double drho_h = -p_.rho0 * gdx / (p_.c0 * p_.c0);
-          diff += Vj * (rho_[j] - rho_[i] - drho_h) * r2 * (-F) / (r2 + eta2);
+      [[maybe_unused]] const Kern kern = kern_;
+      const Vec zero = Vec::zero(), rhoi = Vec::all(rho_[i]);
+      [[maybe_unused]] const Vec eta2 = Vec::all(0.01 * h * h);
+      // Fourtakas et al. (2019): diffuse only the departure from the hydrostatic density
+      // difference rho0 g.(x_j - x_i) / c0^2, so that a fluid at rest stays at rest.
+      [[maybe_unused]] Vec ghyd[D];
+      for (int d = 0; d < D; ++d) ghyd[d] = Vec::all(-p_.rho0 * p_.gravity[d] / (p_.c0 * p_.c0));
+      Vec xi[D], ui[D], sdiv = zero, sdiff = zero;
+      for (int d = 0; d < D; ++d) {
+        xi[d] = Vec::all(x_[d][i]);
+        ui[d] = Vec::all(vt_[d] ? vt_[d][i] : v_[d][i]);
+      }
+      for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
+        Vec q[2 * D + 3];
+        pk.load(list + k, q);
+        Vec dx[D];
+        for (int d = 0; d < D; ++d) dx[d] = xi[d] - q[d];
+        if constexpr (Periodic) cells_.wrap_dx(dx);
+        Vec r2 = dx[0] * dx[0], vdotx = (ui[0] - q[D]) * dx[0];
+        for (int d = 1; d < D; ++d) { r2 = fma(dx[d], dx[d], r2); vdotx = fma(ui[d] - q[D + d], dx[d], vdotx); }
+        const Vec F = pair_f<InlineF>(r2, pf + k, kern), Vj = q[2 * D];
+        sdiv = fma(Vj * vdotx, F, sdiv);
+        if constexpr (Diffusion) {
+          Vec drho_h = ghyd[0] * dx[0];
+          for (int d = 1; d < D; ++d) drho_h = fma(ghyd[d], dx[d], drho_h);
+          // Only fluid neighbours diffuse (q[2D + 2] is 1 for fluid, 0 for walls).
+          const Vec w = q[2 * D + 2] * Vj * (q[2 * D + 1] - rhoi - drho_h);
+          sdiff = sdiff - w * r2 * F * recip(r2 + eta2);
         }
       }
-      drho_[i] = rho_[i] * s + dcoef * diff;
+      drho_[i] = rho_[i] * sdiv.sum() + dcoef * sdiff.sum();
     }
   }
 
@@ -1198,6 +1234,7 @@ class Solver final : public Simulation {
   simd::Packed<3 * D + 3> tvf_pack_;  // neighbour records of the TVF momentum loop
   simd::Packed<2 * D + 2> edac_pack_;  // and of the EDAC pressure-rate loop
   simd::Packed<2 * D + 3> stress_pack_;  // and of the stress-form momentum loop
+  simd::Packed<2 * D + 3> cont_pack_;    // and of the continuity loop
   std::array<std::vector<double>, D> x_built_;
   std::array<double, D> wall_lo_{}, wall_hi_{};
   bool moving_walls_ = false;
