@@ -24,8 +24,9 @@
 namespace {
 
 // The machine is shared: a repetition in which another process took a core from one of the
-// threads measures that process, not the CPU. Each thread adds up its own CPU time over the timed
-// regions; the counter "busy" = min over threads of thread CPU time / wall time lets
+// threads measures that process, not the CPU. Each thread adds up its own CPU time and wall time
+// over its share of the work (not the region's start and join, whose latency would count as
+// idle in short regions); the counter "busy" = min over threads of CPU time / wall time lets
 // machine.py drop disturbed repetitions (it is about 1 when every thread had its core).
 double thread_cpu_seconds() {
   timespec ts{};
@@ -38,12 +39,18 @@ double wall_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 struct Busy {
-  double cpu[64] = {};  // per thread; the benchmarks use 1 and 2
-  double wall = 0;
+  double cpu[64] = {}, wall[64] = {};  // per thread; the benchmarks use 1 and 2
+  struct Span {
+    double c0 = thread_cpu_seconds(), w0 = wall_seconds();
+  };
+  void add(int t, const Span& s) {
+    cpu[t] += thread_cpu_seconds() - s.c0;
+    wall[t] += wall_seconds() - s.w0;
+  }
   void set(benchmark::State& state, int threads) const {
     double m = 1e300;
-    for (int t = 0; t < threads; ++t) m = std::min(m, cpu[t]);
-    state.counters["busy"] = wall > 0 ? m / wall : 0.0;
+    for (int t = 0; t < threads; ++t) m = std::min(m, wall[t] > 0 ? cpu[t] / wall[t] : 0.0);
+    state.counters["busy"] = m;
   }
 };
 
@@ -116,15 +123,13 @@ void run_fma(benchmark::State& state, Fn fn, int lanes, T b, T c) {
   const long iters = kFmaIters;
   Busy busy;
   for (auto _ : state) {
-    const double w0 = wall_seconds();
 #pragma omp parallel num_threads(threads)
     {
-      const double c0 = thread_cpu_seconds();
+      const Busy::Span span;
       T r = fn(iters, b, c);
       benchmark::DoNotOptimize(r);
-      busy.cpu[omp_get_thread_num()] += thread_cpu_seconds() - c0;
+      busy.add(omp_get_thread_num(), span);
     }
-    busy.wall += wall_seconds() - w0;
   }
   busy.set(state, threads);
   const double flops = 2.0 * lanes * kChains * static_cast<double>(iters) * threads;
@@ -159,10 +164,9 @@ __attribute__((noinline)) std::uint64_t add_chain(long trips, std::uint64_t x) {
 void BM_ClockIntAddChain(benchmark::State& state) {
   std::uint64_t x = static_cast<std::uint64_t>(state.range(0));
   Busy busy;
-  const double w0 = wall_seconds(), c0 = thread_cpu_seconds();
+  const Busy::Span span;
   for (auto _ : state) x = add_chain(kClockTrips, x);
-  busy.cpu[0] = thread_cpu_seconds() - c0;
-  busy.wall = wall_seconds() - w0;
+  busy.add(0, span);
   busy.set(state, 1);
   benchmark::DoNotOptimize(x);
   state.counters["Hz"] =
@@ -184,10 +188,9 @@ __attribute__((noinline)) double vadd_chain(long trips, double v) {
 void BM_VaddLatencyChain(benchmark::State& state) {
   double x = static_cast<double>(state.range(0));
   Busy busy;
-  const double w0 = wall_seconds(), c0 = thread_cpu_seconds();
+  const Busy::Span span;
   for (auto _ : state) x = vadd_chain(kClockTrips / 4, x);
-  busy.cpu[0] = thread_cpu_seconds() - c0;
-  busy.wall = wall_seconds() - w0;
+  busy.add(0, span);
   busy.set(state, 1);
   benchmark::DoNotOptimize(x);
   state.counters["adds/s"] = benchmark::Counter(100.0 * (kClockTrips / 4) * static_cast<double>(state.iterations()),
@@ -247,10 +250,9 @@ void run_stream(benchmark::State& state, Kernel kernel) {
   const double s = 0.5;
   Busy busy;
   for (auto _ : state) {
-    const double w0 = wall_seconds();
 #pragma omp parallel num_threads(threads)
     {
-      const double c0 = thread_cpu_seconds();
+      const Busy::Span span;
       for (long p = 0; p < passes; ++p) {
         if (kernel == Kernel::Copy) {
 #pragma omp for schedule(static) nowait
@@ -262,9 +264,8 @@ void run_stream(benchmark::State& state, Kernel kernel) {
         // Keeps the passes: without it the compiler may see that they all store the same values.
         asm volatile("" ::: "memory");
       }
-      busy.cpu[omp_get_thread_num()] += thread_cpu_seconds() - c0;
+      busy.add(omp_get_thread_num(), span);
     }
-    busy.wall += wall_seconds() - w0;
   }
   busy.set(state, threads);
   benchmark::DoNotOptimize(a[n / 2] + c[n / 3]);
