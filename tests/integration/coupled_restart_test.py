@@ -36,10 +36,11 @@ import signal
 import subprocess
 import sys
 import time
-import xml.etree.ElementTree as ET
 
-import h5py
-import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "common"))
+import run_folder as rf  # noqa: E402
+from run_folder import check_readable, compare, fail, rm, step_of  # noqa: E402
 
 COUPLER = CASE = WORK = None
 ENV = dict(os.environ, OMP_NUM_THREADS="1", SPHDEM_BEADS_NX="10", SPHDEM_BEADS_NY="2", SPHDEM_BEADS_PITCH="0.001")
@@ -50,11 +51,6 @@ NAME = "cavity_beads"
 # field (fluid and beads, relative to the field's largest magnitude) during the first 10
 # intervals after the restart (see the printed table for the measured values and the growth).
 TOLERANCE = 1e-12
-
-
-def fail(msg):
-    print(f"FAIL: {msg}", file=sys.stderr)
-    sys.exit(1)
 
 
 def coupler(out, *args, end=None, check=None, env=None):
@@ -70,25 +66,15 @@ def start(out, *args, end=None, env=None):
                             env=env or ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def rm(path):
-    shutil.rmtree(path, ignore_errors=True)
+SNAPSHOTS = "(" + NAME + "|beads)"  # the fluid's and the beads' snapshots
 
 
 def file_times(out):
-    """(inode, mtime in ns) of every snapshot file now in `out`: a file is new for a run when its
-    name is not in this map or its entry changed (rewritten); no comparison with the clock."""
-    r = {}
-    for f in (snapshot_files(out) if os.path.isdir(out) else []):
-        try:
-            st = os.stat(os.path.join(out, f))
-            r[f] = (st.st_ino, st.st_mtime_ns)
-        except OSError:  # removed while listing
-            pass
-    return r
+    return rf.file_times(out, SNAPSHOTS)
 
 
 def count_new(out, before):
-    return sum(1 for f, t in file_times(out).items() if before.get(f) != t)
+    return rf.count_new(out, SNAPSHOTS, before)
 
 
 def manifests(out):
@@ -98,49 +84,13 @@ def manifests(out):
     return sorted(os.path.join(d, f) for f in os.listdir(d) if re.fullmatch(NAME + r"_\d{8}\.manifest", f))
 
 
-def step_of(path):
-    return int(re.search(r"_(\d{8})\.", os.path.basename(path)).group(1))
-
-
 def index(out, name):
     """(file, time) of every time step of an XDMF index (fluid: <name>.xdmf, beads: beads.xdmf)."""
-    root = ET.parse(os.path.join(out, name)).getroot()
-    r = []
-    for g in root.find("Domain/Grid").findall("Grid"):
-        files = set(re.findall(r"([^<>:\s]+\.h5):/", ET.tostring(g, encoding="unicode")))
-        r.append((files.pop(), float(g.find("Time").get("Value"))))
-    return r
+    return rf.index(os.path.join(out, name))
 
 
 def snapshot_files(out):
-    return sorted(f for f in os.listdir(out) if re.fullmatch(r"(" + NAME + r"|beads)_\d{8}\.h5", f))
-
-
-def datasets(f):
-    r = {}
-    f.visititems(lambda n, o: r.__setitem__(n, o[...]) if isinstance(o, h5py.Dataset) else None)
-    return r
-
-
-def compare(a, b, same_step=True):
-    """Largest relative difference of any dataset of two snapshots (0: bit for bit); the
-    time (and, with same_step, step) attributes must be equal."""
-    worst = 0.0
-    with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
-        for k in ("time", "step") if same_step else ("time",):
-            if fa.attrs[k] != fb.attrs[k]:
-                fail(f"{b}: {k} {fb.attrs[k]!r}, {a} has {fa.attrs[k]!r}")
-        da, db = datasets(fa), datasets(fb)
-        if sorted(da) != sorted(db):
-            fail(f"{b}: datasets {sorted(db)}, {a} has {sorted(da)}")
-        for k in da:
-            x, y = da[k], db[k]
-            if x.shape != y.shape:
-                fail(f"{b}:{k} shape {y.shape}, {a} has {x.shape}")
-            if x.tobytes() != y.tobytes():
-                scale = np.max(np.abs(x))
-                worst = max(worst, float(np.max(np.abs(x - y)) / scale) if scale > 0 else float("inf"))
-    return worst
+    return rf.snapshot_files(out, SNAPSHOTS)
 
 
 def same_run(ref, out, after=-1, tol=0.0):
@@ -179,31 +129,6 @@ def alive(pid):
             return f.read().split()[2] != "Z"
     except OSError:
         return False
-
-
-def check_readable(out):
-    """Every .h5 opens with its datasets readable, every .xdmf parses and names existing
-    files and datasets; returns (h5 files, xdmf files)."""
-    nh = nx = 0
-    for dirpath, _, files in os.walk(out):
-        for f in files:
-            p = os.path.join(dirpath, f)
-            if f.endswith(".h5"):
-                try:
-                    with h5py.File(p, "r") as h:
-                        if not datasets(h):
-                            fail(f"{p}: no datasets")
-                except OSError as e:
-                    fail(f"{p} does not open: {e}")
-                nh += 1
-            elif f.endswith(".xdmf"):
-                root = ET.parse(p).getroot()
-                for it in root.iter("DataItem"):
-                    fname, path = it.text.strip().split(":")
-                    with h5py.File(os.path.join(dirpath, fname), "r") as h:
-                        h[path][...]
-                nx += 1
-    return nh, nx
 
 
 # --- modes ----------------------------------------------------------------------------------

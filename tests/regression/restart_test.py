@@ -39,24 +39,22 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
-import xml.etree.ElementTree as ET
 
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "common"))
+import run_folder as rf  # noqa: E402
+from run_folder import compare, datasets, fail, rm, wait_for  # noqa: E402
+
 SKIP = 77  # CTest SKIP_RETURN_CODE
 ENV = dict(os.environ, OMP_NUM_THREADS="1")
 SPH = CASE = WORK = None
+NAME = "cavity"
 # A cavity of 25 x 25 particles with snapshots every 0.05 s.
 BASE = ["--set", "sph.spacing=4e-4", "--set", "output.start=0", "--set", "output.interval=0.05"]
 CONTINUITY = ["--set", 'sph.density="continuity"', "--set", 'sph.momentum="stress_morris"', "--set",
               'sph.pressure="eos"', "--set", "sph.density_diffusion=0.1"]
-
-
-def fail(msg):
-    print(f"FAIL: {msg}", file=sys.stderr)
-    sys.exit(1)
 
 
 def sph(out, *args, end=None, preexec=None, prefix=(), check=None):
@@ -72,66 +70,27 @@ def start(out, *args, end=None):
                             env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def index(out, name="cavity"):
-    """(file, time) of every time step of the run's XDMF index."""
-    root = ET.parse(os.path.join(out, f"{name}.xdmf")).getroot()
-    r = []
-    for g in root.find("Domain/Grid").findall("Grid"):
-        files = set(re.findall(r"([^<>:\s]+\.h5):/", ET.tostring(g, encoding="unicode")))
-        if len(files) != 1:
-            fail(f"{out}: a time step of the index spans {files}")
-        r.append((files.pop(), float(g.find("Time").get("Value"))))
-    return r
+def index(out):
+    return rf.index(os.path.join(out, NAME + ".xdmf"))
 
 
-def snapshot_files(out, name="cavity"):
-    return sorted(f for f in os.listdir(out) if re.fullmatch(re.escape(name) + r"_\d{8}\.h5", f))
+def snapshot_files(out):
+    return rf.snapshot_files(out, NAME)
 
 
 def file_times(out):
-    """(inode, mtime in ns) of every snapshot file now in `out`: a file is new for a run when its
-    name is not in this map or its entry changed (rewritten); no comparison with the clock."""
-    r = {}
-    for f in (snapshot_files(out) if os.path.isdir(out) else []):
-        try:
-            st = os.stat(os.path.join(out, f))
-            r[f] = (st.st_ino, st.st_mtime_ns)
-        except OSError:  # removed while listing
-            pass
-    return r
+    return rf.file_times(out, NAME)
 
 
 def count_new(out, before):
-    return sum(1 for f, t in file_times(out).items() if before.get(f) != t)
+    return rf.count_new(out, NAME, before)
 
 
-def checkpoints(out, name="cavity"):
+def checkpoints(out, name=NAME):
     d = os.path.join(out, "checkpoints")
     if not os.path.isdir(d):
         return []
     return sorted(os.path.join(d, f) for f in os.listdir(d) if re.fullmatch(re.escape(name) + r"_\d{8}\.h5", f))
-
-
-def datasets(f):
-    r = {}
-    f.visititems(lambda n, o: r.__setitem__(n, o[...]) if isinstance(o, h5py.Dataset) else None)
-    return r
-
-
-def same_snapshot(a, b):
-    """Every dataset and the time/step attributes equal bit for bit; returns the difference."""
-    with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
-        for k in ("time", "step"):
-            if fa.attrs[k] != fb.attrs[k]:
-                return f"{k} {fa.attrs[k]!r} vs {fb.attrs[k]!r}"
-        da, db = datasets(fa), datasets(fb)
-        if sorted(da) != sorted(db):
-            return f"datasets {sorted(da)} vs {sorted(db)}"
-        for k in da:
-            if da[k].shape != db[k].shape or da[k].tobytes() != db[k].tobytes():
-                diff = np.max(np.abs(da[k] - db[k])) if da[k].shape == db[k].shape else "shape"
-                return f"{k} differs (max |diff| {diff})"
-    return None
 
 
 def same_run(ref, out, only_after=-1):
@@ -145,52 +104,15 @@ def same_run(ref, out, only_after=-1):
     n = 0
     for f, _ in ia:
         if int(f[-11:-3]) > only_after:
-            d = same_snapshot(os.path.join(ref, f), os.path.join(out, f))
+            d = compare(os.path.join(ref, f), os.path.join(out, f))
             if d:
-                fail(f"{out}/{f} differs from {ref}/{f}: {d}")
+                fail(f"{out}/{f} differs from {ref}/{f}: largest relative difference {d:.3g}")
             n += 1
     return n
 
 
 def check_readable(out):
-    """Every .h5 (snapshots and checkpoints) opens with every dataset readable and every .xdmf
-    parses and names existing files and datasets; returns (h5 files, xdmf files)."""
-    nh = nx = 0
-    for dirpath, _, files in os.walk(out):
-        for f in files:
-            p = os.path.join(dirpath, f)
-            if f.endswith(".h5"):
-                try:
-                    with h5py.File(p, "r") as h:
-                        if not datasets(h):
-                            fail(f"{p}: no datasets")
-                        if "checkpoints" in dirpath and h.attrs["format"] != b"sphdem-sph-checkpoint" and \
-                                h.attrs["format"] != "sphdem-sph-checkpoint":
-                            fail(f"{p}: not a checkpoint")
-                except OSError as e:
-                    fail(f"{p} does not open: {e}")
-                nh += 1
-            elif f.endswith(".xdmf"):
-                root = ET.parse(p).getroot()
-                for it in root.iter("DataItem"):
-                    fname, path = it.text.strip().split(":")
-                    with h5py.File(os.path.join(dirpath, fname), "r") as h:
-                        h[path][...]
-                nx += 1
-    return nh, nx
-
-
-def rm(path):
-    shutil.rmtree(path, ignore_errors=True)
-
-
-def wait_for(pred, timeout=120, poll=0.01):
-    """Waits until pred() holds; `timeout` is a hang guard (far above a normal run), not a limit."""
-    t0 = time.monotonic()
-    while not pred():
-        if time.monotonic() - t0 > timeout:
-            fail(f"hang guard: the run made no progress to the awaited state within {timeout} s")
-        time.sleep(poll)
+    return rf.check_readable(out, "sphdem-sph-checkpoint")
 
 
 # --- modes ----------------------------------------------------------------------------------
@@ -221,9 +143,9 @@ def mode_bitwise():
         if index(c) != fa:
             fail(f"{c}: index {index(c)}, expected {fa}")
         for f, _ in fa:
-            d = same_snapshot(os.path.join(a, f), os.path.join(c, f))
+            d = compare(os.path.join(a, f), os.path.join(c, f))
             if d:
-                fail(f"{c}/{f}: {d}")
+                fail(f"{c}/{f}: largest relative difference {d:.3g} from {a}/{f}")
         print(f"{label}: restart at step {step} of {int(ck[-1][-11:-3])}: {n} later snapshots bit-identical "
               f"(every field), index identical, {len(later)} stale snapshots replaced")
 
