@@ -6,6 +6,8 @@ function(sphdem_add_gtest name)
   cmake_parse_arguments(T "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  # Shared fixtures (tests/common): case files and their helpers.
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/common/include)
   target_compile_definitions(${name} PRIVATE
     SPHDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SPHDEM_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference")

@@ -8,32 +8,15 @@
 #include "sphdem/sph/case_file.hpp"
 #include "sphdem/sph/simulation.hpp"
 
-int main() {
-  const char* text = R"(
-[case]
-name = "consumer"
-dimension = 2
-[domain]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-[fluid]
-density = 1000.0
-viscosity = 1.0e-6
-sound_speed = 0.1
-eos = "linear"
-[sph]
-spacing = 8.333333333333333e-4
-[time]
-end = 1.0
-[walls]
-sides = ["x_min", "x_max", "y_min", "y_max"]
-velocity = { y_max = [0.01, 0.0] }
-[[fluid_block]]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-)";
+// argv[1]: a case file (the test passes tests/common/cases/box_2d.toml), made a 12 x 12
+// lid-driven cavity by overrides, as a user's program would load its case.
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: consumer CASE.toml\n");
+    return 2;
+  }
   using namespace sphdem;
-  auto cf = sph::CaseFile::parse(text, "consumer.toml");
+  auto cf = sph::CaseFile::load(argv[1], {"sph.spacing=8.333333333333333e-4", "walls.velocity={ y_max = [0.01, 0.0] }"});
   auto sim = sph::make_simulation(sph::Params::from_case(cf));
   for (int i = 0; i < 40; ++i) sim->step();
   const auto p = sim->momentum();

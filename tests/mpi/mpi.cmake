@@ -15,6 +15,9 @@ function(sphdem_add_mpi_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;RANKS" ${ARGN})
   add_executable(${name} ${T_SOURCES} ${SPHDEM_MPI_TEST_DIR}/mpi_test_main.cpp)
   target_link_libraries(${name} PRIVATE sphdem_sph_mpi GTest::gtest)
+  # Shared fixtures (tests/common): case files and their helpers.
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/common/include)
+  target_compile_definitions(${name} PRIVATE SPHDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 120)
   endif()
@@ -45,7 +48,6 @@ target_link_libraries(mpi_halo_census PRIVATE sphdem_sph_mpi)
 # The solver split over ranks against the serial solver (cavity, Taylor-Green, dam break).
 sphdem_add_mpi_test(test_mpi_solver RANKS 1 2 TIMEOUT 600
   SOURCES ${SPHDEM_MPI_TEST_DIR}/test_solver_mpi.cpp)
-target_compile_definitions(test_mpi_solver PRIVATE SPHDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Strong and weak scaling of the distributed solver (benchmarks/mpi_scaling.py runs it); not a test.
 add_executable(mpi_scaling ${SPHDEM_MPI_TEST_DIR}/mpi_scaling.cpp)

@@ -21,6 +21,7 @@
 #include "sphdem/sph/checkpoint.hpp"
 #include "sphdem/sph/mpi/mpi_distribution.hpp"
 #include "sphdem/sph/params.hpp"
+#include "sphdem_test/fixtures.hpp"
 
 using namespace sphdem;
 using coupling::CoupledSolver;
@@ -32,81 +33,30 @@ namespace T = sphdem::sph::mpi::test;
 
 namespace {
 
-// A periodic 2D box of fluid, beads drifting through it (drag and fluid fraction, no gravity).
-const char* kPeriodicBox = R"(
-[case]
-name = "box"
-dimension = 2
-[domain]
-lo = [0.0, 0.0]
-hi = [0.004, 0.004]
-periodic = [true, true]
-[fluid]
-density = 1000.0
-viscosity = 1.0e-6
-sound_speed = 0.1
-eos = "linear"
-[sph]
-spacing = 2.5e-4
-kernel = "quintic_spline"
-[time]
-end = 1.0
-[[fluid_block]]
-lo = [0.0, 0.0]
-hi = [0.004, 0.004]
-velocity = [0.001, 0.0]
-[coupling]
-drag_law = "di_felice_1994"
-fluid_fraction = true
-sph_substeps = 4
-)";
+// A periodic 2D box of fluid, beads drifting through it (drag and fluid fraction, no gravity):
+// the shared periodic fixture, 4 mm wide, unperturbed, drifting along x.
+const char* kPeriodicBox = "periodic_2d.toml";
+const std::vector<std::string> kPeriodicBoxSets = {
+    "case.name=\"box\"", "domain.hi=[0.004, 0.004]", "sph.spacing=2.5e-4", "initial.perturbation=0.0",
+    "fluid_block=[{ lo = [0.0, 0.0], hi = [0.004, 0.004], velocity = [0.001, 0.0] }]",
+    "coupling.drag_law=\"di_felice_1994\"", "coupling.fluid_fraction=true", "coupling.sph_substeps=4"};
 
 // Beads settling in a walled tank at rest (gravity, buoyancy from the sampled grad p, drag,
-// fluid fraction; continuity density, stress form, Tait EOS).
-const char* kTank = R"(
-[case]
-name = "tank"
-dimension = 2
-[domain]
-lo = [0.0, 0.0]
-hi = [0.004, 0.005]
-[fluid]
-density = 1000.0
-viscosity = 1.0e-6
-sound_speed = 2.0
-eos = "tait"
-artificial_viscosity = 0.1
-[sph]
-spacing = 2.5e-4
-kernel = "quintic_spline"
-density = "continuity"
-momentum = "stress_morris"
-density_diffusion = 0.1
-[time]
-end = 1.0
-[body_force]
-gravity = [0.0, -9.81]
-[walls]
-sides = ["x_min", "x_max", "y_min"]
-[initial]
-hydrostatic = true
-[[fluid_block]]
-lo = [0.0, 0.0]
-hi = [0.004, 0.004]
-[coupling]
-drag_law = "di_felice_1994"
-fluid_fraction = true
-buoyancy = true
-sph_substeps = 3
-)";
+// fluid fraction; continuity density, stress form, Tait EOS): the shared column fixture
+// made a 4 x 5 mm tank filled to 4 mm.
+const char* kTank = "column_2d.toml";
+const std::vector<std::string> kTankSets = {
+    "case.name=\"tank\"", "domain.hi=[0.004, 0.005]", "fluid.sound_speed=2.0", "sph.spacing=2.5e-4",
+    "fluid_block=[{ lo = [0.0, 0.0], hi = [0.004, 0.004] }]", "coupling.drag_law=\"di_felice_1994\"",
+    "coupling.fluid_fraction=true", "coupling.buoyancy=true", "coupling.sph_substeps=3"};
 
 struct Case {
   sph::Params p;
   coupling::CouplingParams cp;
 };
-Case load(const char* text) {
+Case load(const char* fixture, const std::vector<std::string>& sets) {
   coupling::register_coupling_keys();
-  const sph::CaseFile cf = sph::CaseFile::parse(text, "coupled_mpi.toml");
+  const sph::CaseFile cf = sph::CaseFile::load(sphdem::test::fixture_path(fixture), sets);
   return {sph::Params::from_case(cf), coupling::CouplingParams::from_case(cf)};
 }
 
@@ -230,7 +180,7 @@ void print(const char* name, const Deviation& d) {
 // 12 beads drifting at 4 mm/s through fluid moving at 1 mm/s, 60 intervals: drag, reaction and
 // fluid fraction across the periodic boundaries and the rank boundary.
 TEST(CouplerMpi, PeriodicBoxBeadsMatchSerial) {
-  const Case c = load(kPeriodicBox);
+  const Case c = load(kPeriodicBox, kPeriodicBoxSets);
   const auto beads = bead_grid(4, 3, 0.0011, 0.0013, 0.0006, 1e-4, 2500, {0.004, 0, 0});
   const Deviation d = compare(c, beads, {0, 0, 0}, 60);
   print("periodic box", d);
@@ -248,7 +198,7 @@ TEST(CouplerMpi, PeriodicBoxBeadsMatchSerial) {
 
 // 8 beads 2.5 times as dense as the fluid settling in a tank at hydrostatic rest, 60 intervals.
 TEST(CouplerMpi, SettlingInTankMatchesSerial) {
-  const Case c = load(kTank);
+  const Case c = load(kTank, kTankSets);
   const auto beads = bead_grid(4, 2, 0.0011, 0.0025, 0.0006, 1e-4, 2500, {0, 0, 0});
   const Deviation d = compare(c, beads, {0, -9.81, 0}, 60);
   print("settling tank", d);
@@ -298,7 +248,7 @@ class FailingPeer final : public coupling::DemPeer {
 // The DEM side dies in interval 3 on rank 0: every rank throws DemProcessError with its cause,
 // message and log tail in that interval (none waits in a collective: the test would time out).
 TEST(CouplerMpi, DemFailureOnRankZeroStopsEveryRank) {
-  const Case c = load(kPeriodicBox);
+  const Case c = load(kPeriodicBox, kPeriodicBoxSets);
   auto dist = std::make_shared<sph::mpi::MpiDistribution>(sph::mpi::domain_of(c.p), MPI_COMM_WORLD);
   auto par = sph::make_simulation(c.p, dist);
   FakeDemOptions o;

@@ -60,7 +60,7 @@ case "$mode" in
       { cat "$bld.log" >&2; fail "find_package(sphdem) with CMAKE_PREFIX_PATH=$prefix failed (log above)"; }
     cmake --build "$bld" >> "$bld.log" 2>&1 ||
       { cat "$bld.log" >&2; fail "building $src against the installed package failed (log above)"; }
-    "$bld/consumer" || fail "the consumer program built against $prefix failed"
+    "$bld/consumer" "$src/../common/cases/box_2d.toml" || fail "the consumer program built against $prefix failed"
     ;;
   *) fail "unknown mode '$mode'" ;;
 esac

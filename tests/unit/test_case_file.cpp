@@ -3,29 +3,15 @@
 
 #include "sphdem/sph/case_file.hpp"
 #include "sphdem/sph/params.hpp"
+#include "sphdem_test/fixtures.hpp"
 
 using namespace sphdem::sph;
 
 namespace {
-const char* kGood = R"(
-[case]
-dimension = 2
-[domain]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-[fluid]
-sound_speed = 0.1
-[sph]
-spacing = 5e-4
-[time]
-end = 1.0
-[walls]
-sides = ["x_min", "x_max", "y_min", "y_max"]
-velocity = { y_max = [0.01, 0.0] }
-[[fluid_block]]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-)";
+// The shared 2D box (tests/common/cases/box_2d.toml) made a lid-driven cavity.
+const std::string kGood = sphdem::test::fixture_text("box_2d.toml");
+const std::string kLid = "walls.velocity={ y_max = [0.01, 0.0] }";
+using sphdem::test::line_of;
 
 std::string error_of(const std::string& text, std::vector<std::string> sets = {}) {
   try {
@@ -44,7 +30,7 @@ std::string replace(std::string s, const std::string& a, const std::string& b) {
 }  // namespace
 
 TEST(CaseFile, GoodFileParsesWithDefaults) {
-  auto cf = CaseFile::parse(kGood, "good.toml");
+  auto cf = CaseFile::parse(kGood, "good.toml", {kLid});
   auto p = Params::from_case(cf);
   EXPECT_EQ(p.dim, 2);
   EXPECT_DOUBLE_EQ(p.rho0, 1000.0);
@@ -55,12 +41,13 @@ TEST(CaseFile, GoodFileParsesWithDefaults) {
   EXPECT_TRUE(p.wall[3]);
   EXPECT_DOUBLE_EQ(p.wall_velocity[3][0], 0.01);
   EXPECT_DOUBLE_EQ(p.p_tvf, 1000.0 * 0.1 * 0.1);
-  EXPECT_EQ(p.name, "good");
+  EXPECT_EQ(p.name, "box");
 }
 
 TEST(CaseFile, UnknownKeyNamesLineAndKey) {
   auto e = error_of(replace(kGood, "spacing = 5e-4", "spacing = 5e-4\nkernal = \"cubic_spline\""));
-  EXPECT_NE(e.find("bad.toml:11:"), std::string::npos) << e;
+  const int line = line_of(kGood, "spacing = 5e-4") + 1;  // the line added after it
+  EXPECT_NE(e.find("bad.toml:" + std::to_string(line) + ":"), std::string::npos) << e;
   EXPECT_NE(e.find("unknown key 'sph.kernal'"), std::string::npos) << e;
   EXPECT_NE(e.find("kernel"), std::string::npos) << e;  // lists the valid keys
 }
@@ -72,7 +59,8 @@ TEST(CaseFile, UnknownSection) {
 
 TEST(CaseFile, WrongType) {
   auto e = error_of(replace(kGood, "sound_speed = 0.1", "sound_speed = \"fast\""));
-  EXPECT_NE(e.find("bad.toml:8:"), std::string::npos) << e;
+  const int line = line_of(kGood, "sound_speed = 0.1");
+  EXPECT_NE(e.find("bad.toml:" + std::to_string(line) + ":"), std::string::npos) << e;
   EXPECT_NE(e.find("'fluid.sound_speed': expected float"), std::string::npos) << e;
 }
 
@@ -95,7 +83,8 @@ TEST(CaseFile, MissingRequired) {
 
 TEST(CaseFile, MalformedToml) {
   auto e = error_of(replace(kGood, "end = 1.0", "end = = 1.0"));
-  EXPECT_NE(e.find("bad.toml:12:"), std::string::npos) << e;
+  const int line = line_of(kGood, "end = 1.0");
+  EXPECT_NE(e.find("bad.toml:" + std::to_string(line) + ":"), std::string::npos) << e;
   EXPECT_NE(e.find("malformed TOML"), std::string::npos) << e;
 }
 
@@ -116,7 +105,7 @@ TEST(CaseFile, BlockOutsideDomain) {
 }
 
 TEST(CaseFile, NormalMovingWallRejected) {
-  auto e = error_of(replace(kGood, "y_max = [0.01, 0.0]", "y_max = [0.0, 0.01]"));
+  auto e = error_of(kGood, {"walls.velocity={ y_max = [0.0, 0.01] }"});
   EXPECT_NE(e.find("walls.velocity.y_max"), std::string::npos) << e;
   EXPECT_NE(e.find("tangentially"), std::string::npos) << e;
 }

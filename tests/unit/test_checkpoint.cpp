@@ -18,104 +18,34 @@
 #include "sphdem/sph/checkpoint.hpp"
 #include "sphdem/sph/output.hpp"
 #include "sphdem/sph/simulation.hpp"
+#include "sphdem_test/fixtures.hpp"
 
 using namespace sphdem::sph;
 namespace fs = std::filesystem;
 
 namespace {
 
+// A scheme under test: a shared fixture (tests/common/cases) and the overrides that make it.
 struct Case {
   const char* label;
-  const char* text;
+  std::string text;
+  std::vector<std::string> sets;
 };
 void PrintTo(const Case& c, std::ostream* os) { *os << c.label; }
 
 // Lid-driven box: TVF, EDAC, summation density, a ramped moving wall.
-const char* kLid = R"(
-[case]
-name = "lid"
-dimension = 2
-[domain]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-[fluid]
-sound_speed = 0.1
-eos = "linear"
-[sph]
-spacing = 5e-4
-h_over_dx = 1.2
-pressure = "edac"
-[time]
-end = 1.0
-[walls]
-sides = ["x_min", "x_max", "y_min", "y_max"]
-ramp_time = 0.05
-velocity = { y_max = [0.01, 0.0] }
-[[fluid_block]]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-)";
-
+const Case kLid{"lid", sphdem::test::fixture_text("box_2d.toml"),
+                {"case.name=\"lid\"", "sph.h_over_dx=1.2", "sph.pressure=\"edac\"", "walls.ramp_time=0.05",
+                 "walls.velocity={ y_max = [0.01, 0.0] }"}};
 // Collapsing column: continuity density with delta-SPH, stress form with artificial viscosity,
 // Tait, gravity, hydrostatic start, a free surface.
-const char* kColumn = R"(
-[case]
-name = "column"
-dimension = 2
-[domain]
-lo = [0.0, 0.0]
-hi = [0.1, 0.05]
-[fluid]
-sound_speed = 8.0
-eos = "tait"
-artificial_viscosity = 0.1
-[sph]
-spacing = 2.5e-3
-h_over_dx = 1.2
-density = "continuity"
-momentum = "stress_morris"
-density_diffusion = 0.1
-[time]
-end = 1.0
-[body_force]
-gravity = [0.0, -9.81]
-[walls]
-sides = ["x_min", "x_max", "y_min"]
-[initial]
-hydrostatic = true
-[[fluid_block]]
-lo = [0.0, 0.0]
-hi = [0.025, 0.04]
-)";
-
+const Case kColumn{"column", sphdem::test::fixture_text("column_2d.toml"), {"sph.h_over_dx=1.2"}};
 // Periodic box, perturbed lattice: normalised summation, TVF, cubic spline.
-const char* kPeriodic = R"(
-[case]
-name = "periodic"
-dimension = 2
-[domain]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-periodic = [true, true]
-[fluid]
-sound_speed = 0.1
-eos = "linear"
-[sph]
-spacing = 5e-4
-kernel = "cubic_spline"
-density = "normalised_summation"
-[time]
-end = 1.0
-[initial]
-perturbation = 0.2
-[[fluid_block]]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-velocity = [0.001, 0.0005]
-)";
+const Case kPeriodic{"periodic", sphdem::test::fixture_text("periodic_2d.toml"),
+                     {"sph.kernel=\"cubic_spline\"", "sph.density=\"normalised_summation\""}};
 
 // 3D tank settling under gravity: continuity, stress form, Wendland kernel, damping phase.
-const char* kTank3d = R"(
+const char* kTank3dText = R"(
 [case]
 name = "tank3d"
 dimension = 3
@@ -143,6 +73,8 @@ perturbation = 0.1
 lo = [0.0, 0.0, 0.0]
 hi = [0.04, 0.04, 0.04]
 )";
+const Case kTank3d{"tank3d", kTank3dText, {}};
+
 
 fs::path tmp_dir(const std::string& tag) {
   const fs::path d = fs::temp_directory_path() / ("sphdem_test_checkpoint_" + tag + "_" + std::to_string(::getpid()));
@@ -157,12 +89,18 @@ struct Built {
   std::unique_ptr<Simulation> sim;
   CaseIdentity id;
 };
-Built build(const char* text, std::vector<std::string> sets = {}) {
+Built build(const std::string& text, const std::vector<std::string>& sets) {
   CaseFile cf = CaseFile::parse(text, "test.toml", sets);
   Params p = Params::from_case(cf);
   auto sim = make_simulation(p);
   CaseIdentity id = CaseIdentity::of(cf, p);
   return Built{std::move(cf), std::move(p), std::move(sim), std::move(id)};
+}
+
+Built build(const Case& c, std::vector<std::string> extra = {}) {
+  std::vector<std::string> sets = c.sets;
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  return build(c.text, sets);
 }
 
 // Every field, bit for bit; returns the first difference.
@@ -200,8 +138,8 @@ TEST_P(BitwiseRestart, NPlusMStepsEqualNStepsCheckpointRestoreMSteps) {
   const fs::path dir = tmp_dir(c.label);
   const std::string path = (dir / "c.h5").string();
 
-  Built ref = build(c.text);
-  Built first = build(c.text);
+  Built ref = build(c);
+  Built first = build(c);
   for (long k = 0; k < N; ++k) {
     ref.sim->step();
     first.sim->step();
@@ -218,7 +156,7 @@ TEST_P(BitwiseRestart, NPlusMStepsEqualNStepsCheckpointRestoreMSteps) {
   for (long k = 0; k < M; ++k) ref.sim->step();
   ASSERT_GT(ref.sim->stats().list_builds, builds_before) << "no list rebuild after the checkpoint";
 
-  Built again = build(c.text);
+  Built again = build(c);
   const RunnerState back = restore_checkpoint(path, *again.sim, again.id);
   EXPECT_EQ(back.n_out, 3);
   EXPECT_EQ(back.next_out, 0.125);
@@ -239,8 +177,7 @@ TEST_P(BitwiseRestart, NPlusMStepsEqualNStepsCheckpointRestoreMSteps) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Schemes, BitwiseRestart,
-                         ::testing::Values(Case{"lid", kLid}, Case{"column", kColumn}, Case{"periodic", kPeriodic},
-                                           Case{"tank3d", kTank3d}),
+                         ::testing::Values(kLid, kColumn, kPeriodic, kTank3d),
                          [](const auto& info) { return std::string(info.param.label); });
 
 TEST_F(CheckpointOneThread, AnotherCaseIsRefusedNamingTheKey) {
@@ -264,8 +201,8 @@ TEST_F(CheckpointOneThread, AnotherCaseIsRefusedNamingTheKey) {
   EXPECT_EQ(c.id.hash, a.id.hash);
   EXPECT_NO_THROW(restore_checkpoint(path, *c.sim, c.id));
   // Layout and comments do not matter, values do.
-  const std::string reformatted = std::string("# a comment\n") + kLid + "\n";
-  EXPECT_EQ(build(reformatted.c_str()).id.hash, a.id.hash);
+  const std::string reformatted = "# a comment\n" + kLid.text + "\n";
+  EXPECT_EQ(build(reformatted, kLid.sets).id.hash, a.id.hash);
   fs::remove_all(dir);
 }
 

@@ -8,6 +8,7 @@
 
 #include "sphdem/sph/case_file.hpp"
 #include "sphdem/sph/simulation.hpp"
+#include "sphdem_test/fixtures.hpp"
 
 using namespace sphdem::sph;
 
@@ -15,46 +16,8 @@ namespace {
 std::unique_ptr<Simulation> make(const std::string& text, std::vector<std::string> sets = {}) {
   return make_simulation(Params::from_case(CaseFile::parse(text, "test.toml", sets)));
 }
-const char* kBox = R"(
-[case]
-dimension = 2
-[domain]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-[fluid]
-sound_speed = 0.1
-eos = "linear"
-[sph]
-spacing = 5e-4
-[time]
-end = 1.0
-[walls]
-sides = ["x_min", "x_max", "y_min", "y_max"]
-[[fluid_block]]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-)";
-const char* kPeriodic = R"(
-[case]
-dimension = 2
-[domain]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-periodic = [true, true]
-[fluid]
-sound_speed = 0.1
-eos = "linear"
-[sph]
-spacing = 5e-4
-[time]
-end = 1.0
-[initial]
-perturbation = 0.2
-[[fluid_block]]
-lo = [0.0, 0.0]
-hi = [0.01, 0.01]
-velocity = [0.001, 0.0005]
-)";
+const std::string kBox = sphdem::test::fixture_text("box_2d.toml");
+const std::string kPeriodic = sphdem::test::fixture_text("periodic_2d.toml");
 }  // namespace
 
 TEST(Solver, LatticeAtRestHasRestDensity) {
@@ -118,9 +81,8 @@ TEST(Solver, ScatterConservesTotalForceAndSampleIsExactForLinearField) {
 }
 
 TEST(Solver, ExternalForceAcceleratesTheFluid) {
-  std::string text = kPeriodic;
-  text.replace(text.find("velocity = [0.001, 0.0005]"), 26, "velocity = [0.0, 0.0]");
-  auto sim = make(text, {"initial.perturbation=0.0"});
+  auto sim = make(kPeriodic, {"initial.perturbation=0.0",
+                             "fluid_block=[{ lo = [0.0, 0.0], hi = [0.01, 0.01], velocity = [0.0, 0.0] }]"});
   const double pts[3] = {0.005, 0.005, 0};
   const double f[3] = {1e-5, 0, 0};
   sim->scatter_forces(pts, f, 1);
@@ -131,9 +93,8 @@ TEST(Solver, ExternalForceAcceleratesTheFluid) {
 }
 
 TEST(Solver, BlowUpIsDetectedAndNamed) {
-  std::string text = kBox;
-  text.replace(text.rfind("hi = [0.01, 0.01]"), 17, "hi = [0.01, 0.01]\nvelocity = [100.0, 0.0]");
-  auto sim = make(text, {"walls.sides=[]", "fluid.sound_speed=1000.0"});
+  auto sim = make(kBox, {"walls.sides=[]", "fluid.sound_speed=1000.0",
+                        "fluid_block=[{ lo = [0.0, 0.0], hi = [0.01, 0.01], velocity = [100.0, 0.0] }]"});
   try {
     for (int s = 0; s < 200000; ++s) sim->step();
     FAIL() << "no blow-up detected";
@@ -150,7 +111,7 @@ TEST(Solver, BlowUpIsDetectedAndNamed) {
 // evaluated by its scalar form), for every momentum and density scheme, with walls and periodic,
 // and the recomputed run holds no per-pair store.
 TEST(Solver, RecomputedPairGradientsAgreeWithStoredOnes) {
-  const std::vector<std::pair<const char*, std::vector<std::string>>> variants = {
+  const std::vector<std::pair<std::string, std::vector<std::string>>> variants = {
       {kBox, {"sph.pressure=\"edac\"", "walls.velocity={ y_max = [0.01, 0.0] }"}},
       {kBox, {"sph.momentum=\"stress_morris\"", "sph.density=\"continuity\"", "walls.velocity={ y_max = [0.01, 0.0] }"}},
       {kPeriodic, {"sph.density=\"normalised_summation\""}},
