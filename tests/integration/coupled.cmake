@@ -42,3 +42,21 @@ add_test(NAME settling_hydrostatic_fluid_fraction_within_30_percent
           --hydrostatic --dims 2 --ratios 3 --re 10 --out ${CMAKE_CURRENT_BINARY_DIR}/settling_hydrostatic
           --expect-within 30 --approach-within 33)
 set_tests_properties(settling_hydrostatic_fluid_fraction_within_30_percent PROPERTIES LABELS integration TIMEOUT 120)
+# Hindered settling (issue 17, cases/hindered_settling): glass beads (d = 0.5 mm) in water in a
+# fully periodic box with a periodic YADE cell, contacts on, drag dalla_valle_di_felice_1994,
+# dx = 2 d, body forces for the mixture's hydrostatic gradient. The settling velocity relative to
+# the zero-volume-flux frame over t = 0.075-0.15 s against the closure (gamma(eps, s) s =
+# V (rho_p - rho_mix) g, v_s = eps s) and Richardson-Zaki with the Garside-Al-Dibouni exponent.
+# Measured 2026-12-18: phi = 0.1 (512 beads): -0.87 % from the closure at eps = 1 - phi, -0.07 %
+# at the beads' fluid fraction, +4.97 % from RZ; phi = 0.3 (1728 beads): -0.11 % / +0.11 %
+# (RZ +15.6 %, the law's own departure, not tested). Tolerances 3 % (issue 17), 0.35 %, 10 %.
+add_test(NAME hindered_settling_phi01_closure_and_richardson_zaki
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/cases/hindered_settling/sweep.py --exe $<TARGET_FILE:sphdem-coupler>
+          --phi 0.1 --n 8 --end 0.15 --mean-from 0.075 --out ${CMAKE_CURRENT_BINARY_DIR}/hindered_settling
+          --expect-closure 3 --expect-closure-at-eps-b 0.35 --expect-rz 10)
+add_test(NAME hindered_settling_phi03_closure
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/cases/hindered_settling/sweep.py --exe $<TARGET_FILE:sphdem-coupler>
+          --phi 0.3 --end 0.15 --mean-from 0.075 --out ${CMAKE_CURRENT_BINARY_DIR}/hindered_settling
+          --expect-closure 3 --expect-closure-at-eps-b 0.35)
+set_tests_properties(hindered_settling_phi01_closure_and_richardson_zaki hindered_settling_phi03_closure
+  PROPERTIES LABELS validation TIMEOUT 180)
