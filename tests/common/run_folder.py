@@ -128,3 +128,21 @@ def wait_for(pred, timeout=120, poll=0.01):
         if time.monotonic() - t0 > timeout:
             fail(f"hang guard: the run made no progress to the awaited state within {timeout} s")
         time.sleep(poll)
+
+
+def parse_args(argv, default_seed=19):
+    """The restart tests' command line, PROGRAM CASE_TOML MODE WORKDIR [--seed N]: returns
+    (program, case, mode, workdir, seed) with the paths absolute and the work folder created.
+    The seed of the kill moments is fixed and printed by the tests; --seed N varies it."""
+    a = list(argv)
+    seed = default_seed
+    if "--seed" in a:
+        i = a.index("--seed")
+        seed = int(a[i + 1])
+        del a[i:i + 2]
+    if len(a) != 4:
+        fail(f"usage: PROGRAM CASE_TOML MODE WORKDIR [--seed N], got {argv}")
+    program, case, mode, work = a
+    program, case, work = os.path.abspath(program), os.path.abspath(case), os.path.abspath(work)
+    os.makedirs(work, exist_ok=True)
+    return program, case, mode, work, seed

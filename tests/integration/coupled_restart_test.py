@@ -390,15 +390,7 @@ def mode_kill9(seed):
 
 def main():
     global COUPLER, CASE, WORK
-    a = sys.argv[1:]
-    seed = 19  # fixed, printed; --seed N for other kill moments
-    if "--seed" in a:
-        i = a.index("--seed")
-        seed = int(a[i + 1])
-        del a[i:i + 2]
-    COUPLER, CASE, mode, WORK = a
-    COUPLER, CASE, WORK = os.path.abspath(COUPLER), os.path.abspath(CASE), os.path.abspath(WORK)
-    os.makedirs(WORK, exist_ok=True)
+    COUPLER, CASE, mode, WORK, seed = rf.parse_args(sys.argv[1:])
     if mode == "kill9":
         mode_kill9(seed)
     else:

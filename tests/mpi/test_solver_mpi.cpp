@@ -14,6 +14,7 @@
 #include "sphdem/sph/case_file.hpp"
 #include "sphdem/sph/mpi/mpi_distribution.hpp"
 #include "sphdem/sph/simulation.hpp"
+#include "sphdem_test/fixtures.hpp"
 
 using namespace sphdem::sph;
 
@@ -58,11 +59,24 @@ std::map<long, std::vector<double>> serial_by_id(const Simulation& sim) {
 
 struct Deviation {
   double x = 0, v = 0, rho = 0, p = 0;  // largest |difference| (m, m/s, kg/m^3, Pa)
+  double ke = 0;                        // relative difference of the kinetic energy
 };
+
+// Each deviation below its bound (the same units); rank 0 prints the measured values.
+void expect_below(const Deviation& d, const Deviation& bound, const char* label) {
+  EXPECT_LT(d.x, bound.x) << label << ": position, m";
+  EXPECT_LT(d.v, bound.v) << label << ": velocity, m/s";
+  EXPECT_LT(d.rho, bound.rho) << label << ": density, kg/m^3";
+  EXPECT_LT(d.p, bound.p) << label << ": pressure, Pa";
+  EXPECT_LT(d.ke, bound.ke) << label << ": kinetic energy, relative";
+  if (sphdem::sph::mpi::test::rank() == 0)
+    std::printf("%s: max |dx| %.3g m, |dv| %.3g m/s, |drho| %.3g, |dp| %.3g Pa, KE rel %.3g\n", label, d.x, d.v, d.rho,
+                d.p, d.ke);
+}
 
 // Runs `steps` steps serially and distributed (same dt: the distributed one takes the serial
 // dt as its cap, and both stable dts agree to round-off) and compares.
-Deviation compare(const Params& p, int steps, double* ke_rel = nullptr, long* repartitions = nullptr,
+Deviation compare(const Params& p, int steps, long* repartitions = nullptr,
                   sphdem::sph::mpi::MpiDistributionOptions opt = {}) {
   auto serial = make_simulation(p);
   auto dist = std::make_shared<sphdem::sph::mpi::MpiDistribution>(sphdem::sph::mpi::domain_of(p), MPI_COMM_WORLD, opt);
@@ -92,7 +106,7 @@ Deviation compare(const Params& p, int steps, double* ke_rel = nullptr, long* re
     dev.p = std::max(dev.p, std::abs(va[2 * D + 1] - vb[2 * D + 1]));
   }
   EXPECT_DOUBLE_EQ(par->time(), serial->time());
-  if (ke_rel) *ke_rel = std::abs(par->kinetic_energy() - serial->kinetic_energy()) / serial->kinetic_energy();
+  dev.ke = std::abs(par->kinetic_energy() - serial->kinetic_energy()) / serial->kinetic_energy();
   if (repartitions) *repartitions = dist->repartitions();
   return dev;
 }
@@ -103,16 +117,9 @@ Deviation compare(const Params& p, int steps, double* ke_rel = nullptr, long* re
 // wall particles wrap around their own extent and the lists are rebuilt several times).
 TEST(SolverMpi, CavityMatchesSerial) {
   const Params p = case_params("cavity/cavity.toml", {"sph.spacing=5e-4"});
-  double ke = 0;
-  const Deviation d = compare(p, 200, &ke);
+  const Deviation d = compare(p, 200);
   // U = 0.01 m/s, dx = 5e-4 m, rho0 = 1000 kg/m^3, c0 = 0.1 m/s: tolerances ~1e-9 of each scale.
-  EXPECT_LT(d.x, 1e-12) << "m";
-  EXPECT_LT(d.v, 1e-11) << "m/s";
-  EXPECT_LT(d.rho, 1e-8) << "kg/m^3";
-  EXPECT_LT(d.p, 1e-8) << "Pa";
-  EXPECT_LT(ke, 1e-9);
-  if (sphdem::sph::mpi::test::rank() == 0)
-    std::printf("cavity: max |dx| %.3g m, |dv| %.3g m/s, |drho| %.3g, |dp| %.3g Pa, KE rel %.3g\n", d.x, d.v, d.rho, d.p, ke);
+  expect_below(d, {1e-12, 1e-11, 1e-8, 1e-8, 1e-9}, "cavity");
 }
 
 // The same with slabs (cuts along the longest axis only) instead of recursive bisection.
@@ -120,27 +127,15 @@ TEST(SolverMpi, CavityWithSlabsMatchesSerial) {
   const Params p = case_params("cavity/cavity.toml", {"sph.spacing=5e-4"});
   sphdem::sph::mpi::MpiDistributionOptions opt;
   opt.axes = sphdem::sph::mpi::Decomposition::Axes::Slabs;
-  double ke = 0;
-  const Deviation d = compare(p, 200, &ke, nullptr, opt);
-  EXPECT_LT(d.x, 1e-12) << "m";
-  EXPECT_LT(d.v, 1e-11) << "m/s";
-  EXPECT_LT(d.rho, 1e-8) << "kg/m^3";
-  EXPECT_LT(d.p, 1e-8) << "Pa";
-  EXPECT_LT(ke, 1e-9);
+  const Deviation d = compare(p, 200, nullptr, opt);
+  expect_below(d, {1e-12, 1e-11, 1e-8, 1e-8, 1e-9}, "cavity (slabs)");
 }
 
 // Taylor-Green vortex: periodic on both axes (images across ranks and of a rank itself).
 TEST(SolverMpi, TaylorGreenPeriodicMatchesSerial) {
   const Params p = case_params("taylor_green/taylor_green.toml", {"sph.spacing=0.04"});
-  double ke = 0;
-  const Deviation d = compare(p, 100, &ke);
-  EXPECT_LT(d.x, 1e-11) << "m";
-  EXPECT_LT(d.v, 1e-10) << "m/s";
-  EXPECT_LT(d.rho, 1e-10) << "kg/m^3";
-  EXPECT_LT(d.p, 1e-9) << "Pa";
-  EXPECT_LT(ke, 1e-10);
-  if (sphdem::sph::mpi::test::rank() == 0)
-    std::printf("taylor-green: max |dx| %.3g m, |dv| %.3g m/s, |drho| %.3g, |dp| %.3g Pa, KE rel %.3g\n", d.x, d.v, d.rho, d.p, ke);
+  const Deviation d = compare(p, 100);
+  expect_below(d, {1e-11, 1e-10, 1e-10, 1e-9, 1e-10}, "taylor-green");
 }
 
 // Dam break (continuity + delta-SPH, stress form with artificial viscosity, Tait EOS, gravity,
@@ -149,58 +144,21 @@ TEST(SolverMpi, TaylorGreenPeriodicMatchesSerial) {
 // the run repartitions (RCB again) on the way.
 TEST(SolverMpi, DamBreakMatchesSerial) {
   const Params p = case_params("dam_break/dam_break.toml", {"sph.spacing=5.715e-3"});
-  double ke = 0;
   long reparts = 0;
-  const Deviation d = compare(p, 1200, &ke, &reparts);
+  const Deviation d = compare(p, 1200, &reparts);
   if (sphdem::sph::mpi::test::size() > 1) { EXPECT_GT(reparts, 0) << "the test meant to cover repartitioning"; }
-  EXPECT_LT(d.x, 1e-10) << "m";
-  EXPECT_LT(d.v, 1e-8) << "m/s";
-  EXPECT_LT(d.rho, 1e-7) << "kg/m^3";
-  EXPECT_LT(d.p, 1e-3) << "Pa";
-  EXPECT_LT(ke, 1e-8);
-  if (sphdem::sph::mpi::test::rank() == 0)
-    std::printf("dam break: max |dx| %.3g m, |dv| %.3g m/s, |drho| %.3g, |dp| %.3g Pa, KE rel %.3g, %ld repartitions\n", d.x,
-                d.v, d.rho, d.p, ke, reparts);
+  expect_below(d, {1e-10, 1e-8, 1e-7, 1e-3, 1e-8}, "dam break");
+  if (sphdem::sph::mpi::test::rank() == 0) std::printf("dam break: %ld repartitions\n", reparts);
 }
 
 // 3D: one periodic axis along which a lid slides (its wall particles cross the periodic boundary),
 // walls on four sides, EDAC, a perturbed lattice; 80 steps with list rebuilds.
 TEST(SolverMpi, Box3DPeriodicLidMatchesSerial) {
-  const char* text = R"(
-[case]
-dimension = 3
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.008, 0.006, 0.006]
-periodic = [true, false, false]
-[fluid]
-viscosity = 1e-6
-sound_speed = 0.1
-eos = "linear"
-[sph]
-spacing = 5e-4
-pressure = "edac"
-[time]
-end = 1.0
-[initial]
-perturbation = 0.05
-[walls]
-sides = ["y_min", "y_max", "z_min", "z_max"]
-velocity = { z_max = [0.01, 0.0, 0.0] }
-[[fluid_block]]
-lo = [0.0, 0.0, 0.0]
-hi = [0.008, 0.006, 0.006]
-)";
-  const Params p = Params::from_case(CaseFile::parse(text, "box3d.toml"));
-  double ke = 0;
-  const Deviation d = compare(p, 80, &ke);
-  EXPECT_LT(d.x, 1e-12) << "m";
-  EXPECT_LT(d.v, 1e-11) << "m/s";
-  EXPECT_LT(d.rho, 1e-8) << "kg/m^3";
-  EXPECT_LT(d.p, 1e-8) << "Pa";
-  EXPECT_LT(ke, 1e-9);
-  if (sphdem::sph::mpi::test::rank() == 0)
-    std::printf("box 3D: max |dx| %.3g m, |dv| %.3g m/s, |drho| %.3g, |dp| %.3g Pa, KE rel %.3g\n", d.x, d.v, d.rho, d.p, ke);
+  // The shared 3D fixture stretched to 8 mm along the periodic axis.
+  const Params p = Params::from_case(CaseFile::load(sphdem::test::fixture_path("lid_3d.toml"),
+      {"domain.hi=[0.008, 0.006, 0.006]", "fluid_block=[{ lo = [0.0, 0.0, 0.0], hi = [0.008, 0.006, 0.006] }]"}));
+  const Deviation d = compare(p, 80);
+  expect_below(d, {1e-12, 1e-11, 1e-8, 1e-8, 1e-9}, "box 3D");
 }
 
 // A blow-up seen on one rank stops every rank in the same step with the same message (no rank

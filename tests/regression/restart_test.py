@@ -433,15 +433,7 @@ def mode_bad_restart():
 
 def main():
     global SPH, CASE, WORK
-    a = sys.argv[1:]
-    seed = 19  # fixed, printed; --seed N for other kill moments
-    if "--seed" in a:
-        i = a.index("--seed")
-        seed = int(a[i + 1])
-        del a[i:i + 2]
-    SPH, CASE, mode, WORK = a
-    SPH, CASE, WORK = os.path.abspath(SPH), os.path.abspath(CASE), os.path.abspath(WORK)
-    os.makedirs(WORK, exist_ok=True)
+    SPH, CASE, mode, WORK, seed = rf.parse_args(sys.argv[1:])
     if mode == "kill9":
         mode_kill9(seed)
     elif mode in ("enospc", "enospc-inner"):

@@ -15,6 +15,7 @@
 #include "../validation/reference_csv.hpp"
 #include "sphdem/sph/case_file.hpp"
 #include "sphdem/sph/simulation.hpp"
+#include "sphdem_test/fixtures.hpp"
 
 using namespace sphdem::sph;
 
@@ -112,31 +113,7 @@ TEST(Regression, ResultsDoNotDependOnTheThreadCount) {
 // The same in 3D, for every field, with walls on two sides, one periodic axis, EDAC and a
 // perturbed lattice (the 3D pair loops, the periodic wrap and the neighbour-list regions).
 TEST(Regression, ResultsDoNotDependOnTheThreadCount3D) {
-  const char* text = R"(
-[case]
-dimension = 3
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [0.006, 0.006, 0.006]
-periodic = [true, false, false]
-[fluid]
-viscosity = 1e-6
-sound_speed = 0.1
-eos = "linear"
-[sph]
-spacing = 5e-4
-pressure = "edac"
-[time]
-end = 1.0
-[initial]
-perturbation = 0.05
-[walls]
-sides = ["y_min", "y_max", "z_min", "z_max"]
-velocity = { z_max = [0.01, 0.0, 0.0] }
-[[fluid_block]]
-lo = [0.0, 0.0, 0.0]
-hi = [0.006, 0.006, 0.006]
-)";
+  const std::string text = sphdem::test::fixture_text("lid_3d.toml");
   auto run = [&](int threads) {
     omp_set_num_threads(threads);
     auto sim = make_simulation(Params::from_case(CaseFile::parse(text, "box3d.toml")));
