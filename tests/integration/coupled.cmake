@@ -60,3 +60,13 @@ add_test(NAME hindered_settling_phi03_closure
           --expect-closure 3 --expect-closure-at-eps-b 0.35)
 set_tests_properties(hindered_settling_phi01_closure_and_richardson_zaki hindered_settling_phi03_closure
   PROPERTIES LABELS validation TIMEOUT 180)
+# Minimum fluidisation of a free bed (issue 17, cases/min_fluidisation): 10^3 free YADE beads on a
+# YADE floor (simple cubic, eps = 1 - pi/6), fully periodic fluid (7^3 particles, dx = 1.43 d),
+# imposed gradient G as body forces on both phases, ergun_wen_yu_gidaspow_1994. At G = G_w (the
+# bed's buoyant weight) the superficial velocity must be Ergun's U_mf: measured 2026-12-18
+# -0.73 % (full bed 14^3, dx = 2 d: -0.083 %); tolerance 2 % (issue 17: 5 %). At 0.95 G_w the bed
+# must stay on the floor, at 1.05 G_w it must lift. About 60 s wall on the loaded machine.
+add_test(NAME min_fluidisation_weight_balance
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/cases/min_fluidisation/sweep.py --exe $<TARGET_FILE:sphdem-coupler>
+          --n 10 --m 7 --ratios 0.95 1.0 1.05 --out ${CMAKE_CURRENT_BINARY_DIR}/min_fluidisation --expect-umf 2)
+set_tests_properties(min_fluidisation_weight_balance PROPERTIES LABELS validation TIMEOUT 180)
