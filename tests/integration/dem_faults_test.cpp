@@ -289,11 +289,42 @@ void remove_output_dirs() {
   }
 }
 
+// The YADE child of a coupler in its handshake, once the coupler has made its private
+// directory; -1 if that has not happened within the hang guard.
+pid_t yade_in_handshake(pid_t coupler) {
+  pid_t yade = -1;
+  const bool ok = wait_until([&] {
+    const auto ch = children_of(coupler);
+    if (!ch.empty()) yade = ch.front();
+    return yade > 0 && !private_dirs_of(coupler).empty();
+  }, kHangGuardS);
+  return ok ? yade : -1;
+}
+
 class Faults : public ::testing::TestWithParam<ExchangeMode> {
  protected:
   void TearDown() override { remove_output_dirs(); }
   ExchangeMode mode() const { return GetParam(); }
   std::string label(const std::string& s) const { return s + " (" + mode_name(mode()) + ")"; }
+
+  // Sends `sig` to the coupler and reaps it (it must end by that signal), then waits for its
+  // YADE child to end (hang guard); prints how long YADE outlived the signal and returns
+  // YADE's wait status (-1: still alive after the guard, a failure).
+  int signal_coupler(pid_t coupler, pid_t yade, int sig, const std::string& what) const {
+    const auto t0 = Clock::now();
+    EXPECT_EQ(::kill(coupler, sig), 0);
+    int st = 0;
+    EXPECT_EQ(::waitpid(coupler, &st, 0), coupler);
+    EXPECT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == sig) << "ends by the signal's default action: " << describe(st);
+    double took = 0;
+    const int yst = reap_orphan(yade, kHangGuardS, &took);
+    took = since(t0);
+    EXPECT_NE(yst, -1) << "hang guard: YADE (pid " << yade << ") still alive " << kHangGuardS
+                       << " s after its coupler died";
+    std::printf("notice: %-40s %6.3f s (printed, not asserted; YADE: %s)\n", label(what).c_str(), took,
+                describe(yst).c_str());
+    return yst;
+  }
 };
 
 }  // namespace
@@ -409,18 +440,8 @@ TEST_P(Faults, CouplerKilledBySigkillWhileYadeWaits) {
   const int yade = read_pid(c.pipe_r);
   ASSERT_GT(yade, 0) << read_file(err);
   EXPECT_TRUE(private_dirs_of(c.pid).empty()) << "removed at the end of the handshake";
-  const auto t0 = Clock::now();
-  ASSERT_EQ(::kill(c.pid, SIGKILL), 0);
-  int st = 0;
-  ASSERT_EQ(::waitpid(c.pid, &st, 0), c.pid);
-  EXPECT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGKILL) << describe(st);
-  double took = 0;
-  const int yst = reap_orphan(yade, kHangGuardS, &took);
-  took = since(t0);
-  EXPECT_NE(yst, -1) << "hang guard: YADE (pid " << yade << ") still alive " << kHangGuardS << " s after its coupler died";
+  const int yst = signal_coupler(c.pid, yade, SIGKILL, "coupler SIGKILL, YADE waits");
   EXPECT_TRUE(WIFSIGNALED(yst) && WTERMSIG(yst) == SIGKILL) << "PR_SET_PDEATHSIG: " << describe(yst);
-  std::printf("notice: %-40s %6.3f s (printed, not asserted; YADE: %s)\n", label("coupler SIGKILL, YADE waits").c_str(),
-              took, describe(yst).c_str());
   expect_no_process(yade);
   EXPECT_TRUE(private_dirs_of(c.pid).empty()) << listing(private_dirs_of(c.pid));
   fs::remove(err);
@@ -433,21 +454,10 @@ TEST_P(Faults, CouplerKilledBySigkillDuringHandshake) {
   const fs::path err = fs::temp_directory_path() / ("sphdem-fault-k9hs-" + std::to_string(::getpid()) + ".err");
   auto c = start_coupler(options("couplerk9hs", "none", mode()), -1, err);
   ::close(c.pipe_r);
-  pid_t yade = -1;
-  ASSERT_TRUE(wait_until([&] {
-    const auto ch = children_of(c.pid);
-    if (!ch.empty()) yade = ch.front();
-    return yade > 0 && !private_dirs_of(c.pid).empty();
-  }, kHangGuardS)) << "hang guard: YADE not started, or no private directory, after " << kHangGuardS << " s";
+  const pid_t yade = yade_in_handshake(c.pid);
+  ASSERT_GT(yade, 0) << "hang guard: YADE not started, or no private directory, after " << kHangGuardS << " s";
   const auto left = private_dirs_of(c.pid);
-  ASSERT_EQ(::kill(c.pid, SIGKILL), 0);
-  int st = 0;
-  ASSERT_EQ(::waitpid(c.pid, &st, 0), c.pid);
-  double took = 0;
-  const int yst = reap_orphan(yade, kHangGuardS, &took);
-  EXPECT_NE(yst, -1) << "hang guard: YADE still alive " << kHangGuardS << " s after its coupler died";
-  std::printf("notice: %-40s %6.3f s (printed, not asserted; YADE: %s)\n", label("coupler SIGKILL in handshake").c_str(),
-              took, describe(yst).c_str());
+  signal_coupler(c.pid, yade, SIGKILL, "coupler SIGKILL in handshake");
   expect_no_process(yade);
   ASSERT_EQ(left.size(), 1u);
   EXPECT_TRUE(fs::exists(left[0])) << "expected the documented leftover";
@@ -462,17 +472,8 @@ TEST_P(Faults, CouplerTerminatedBySigtermWhileYadeWaits) {
   auto c = start_coupler(options("couplerterm", "none", mode()), 3, err);
   const int yade = read_pid(c.pipe_r);
   ASSERT_GT(yade, 0) << read_file(err);
-  const auto t0 = Clock::now();
-  ASSERT_EQ(::kill(c.pid, SIGTERM), 0);
-  int st = 0;
-  ASSERT_EQ(::waitpid(c.pid, &st, 0), c.pid);
-  EXPECT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGTERM) << "ends by the signal's default action: " << describe(st);
-  double took = 0;
-  const int yst = reap_orphan(yade, kHangGuardS, &took);
-  took = since(t0);
+  const int yst = signal_coupler(c.pid, yade, SIGTERM, "coupler SIGTERM, YADE waits");
   EXPECT_TRUE(WIFSIGNALED(yst) && WTERMSIG(yst) == SIGKILL) << describe(yst);
-  std::printf("notice: %-40s %6.3f s (printed, not asserted; YADE: %s)\n", label("coupler SIGTERM, YADE waits").c_str(),
-              took, describe(yst).c_str());
   const std::string msg = read_file(err);
   EXPECT_TRUE(has(msg, ": caught SIGTERM: killed the DEM child (pid " + std::to_string(yade) + ")")) << msg;
   EXPECT_FALSE(has(msg, "; removed")) << "the directory was already gone after the handshake: " << msg;
@@ -488,25 +489,11 @@ TEST_P(Faults, CouplerInterruptedBySigintDuringHandshake) {
   const fs::path err = fs::temp_directory_path() / ("sphdem-fault-int-" + std::to_string(::getpid()) + ".err");
   auto c = start_coupler(options("couplerint", "none", mode()), -1, err);
   ::close(c.pipe_r);
-  pid_t yade = -1;
-  ASSERT_TRUE(wait_until([&] {
-    const auto ch = children_of(c.pid);
-    if (!ch.empty()) yade = ch.front();
-    return yade > 0 && !private_dirs_of(c.pid).empty();
-  }, kHangGuardS)) << "hang guard: YADE not started, or no private directory, after " << kHangGuardS << " s";
+  const pid_t yade = yade_in_handshake(c.pid);
+  ASSERT_GT(yade, 0) << "hang guard: YADE not started, or no private directory, after " << kHangGuardS << " s";
   const auto dirs = private_dirs_of(c.pid);
   ASSERT_EQ(dirs.size(), 1u);
-  const auto t0 = Clock::now();
-  ASSERT_EQ(::kill(c.pid, SIGINT), 0);
-  int st = 0;
-  ASSERT_EQ(::waitpid(c.pid, &st, 0), c.pid);
-  EXPECT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGINT) << describe(st);
-  double took = 0;
-  const int yst = reap_orphan(yade, kHangGuardS, &took);
-  took = since(t0);
-  EXPECT_NE(yst, -1) << "hang guard: YADE still alive " << kHangGuardS << " s after its coupler died";
-  std::printf("notice: %-40s %6.3f s (printed, not asserted; YADE: %s)\n", label("coupler SIGINT in handshake").c_str(),
-              took, describe(yst).c_str());
+  signal_coupler(c.pid, yade, SIGINT, "coupler SIGINT in handshake");
   const std::string msg = read_file(err);
   EXPECT_TRUE(has(msg, ": caught SIGINT: killed the DEM child (pid " + std::to_string(yade) + "); removed " +
                            dirs[0].string()))
@@ -630,12 +617,8 @@ TEST_P(ProgramStopSignals, SecondSignalStopsAtOnce) {
   Subreaper sub;
   auto p = start_program(std::string("twice-") + sigabbrev_np(sig));
   KillOnExit guard{p.pid};
-  pid_t yade = -1;
-  ASSERT_TRUE(wait_until([&] {
-    const auto ch = children_of(p.pid);
-    if (!ch.empty()) yade = ch.front();
-    return yade > 0 && !private_dirs_of(p.pid).empty();
-  }, kHangGuardS)) << "hang guard: YADE not started after " << kHangGuardS << " s\n" << read_file(p.err);
+  const pid_t yade = yade_in_handshake(p.pid);
+  ASSERT_GT(yade, 0) << "hang guard: YADE not started after " << kHangGuardS << " s\n" << read_file(p.err);
   const auto dirs = private_dirs_of(p.pid);
   const auto t0 = Clock::now();
   ASSERT_EQ(::kill(p.pid, sig), 0);
