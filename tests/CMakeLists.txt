@@ -1,9 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# sphdem_add_gtest(NAME LABEL <unit|regression|validation|integration> SOURCES ... LIBS ...)
+# sphdem_add_gtest(NAME LABEL <unit|regression|validation|integration> SOURCES ... LIBS ...
+#                  [RUNS_COUPLER]): RUNS_COUPLER for tests that start the sphdem-coupler program
+# (its path as SPHDEM_COUPLER_EXE, built first).
 function(sphdem_add_gtest name)
-  cmake_parse_arguments(T "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "RUNS_COUPLER" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   # Shared fixtures (tests/common): case files and their helpers.
@@ -11,6 +13,10 @@ function(sphdem_add_gtest name)
   target_compile_definitions(${name} PRIVATE
     SPHDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SPHDEM_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference")
+  if(T_RUNS_COUPLER)
+    target_compile_definitions(${name} PRIVATE SPHDEM_COUPLER_EXE="$<TARGET_FILE:sphdem-coupler>")
+    add_dependencies(${name} sphdem-coupler)
+  endif()
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 600)
   endif()

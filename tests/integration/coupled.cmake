@@ -1,10 +1,7 @@
 # The coupler against real YADE: sphdem-coupler end to end and the scheme with the YADE peer.
 sphdem_add_gtest(coupled_integration_test LABEL integration TIMEOUT 400
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/coupled_test.cpp
-  LIBS sphdem_coupling)
-target_compile_definitions(coupled_integration_test PRIVATE
-  SPHDEM_COUPLER_EXE="$<TARGET_FILE:sphdem-coupler>")
-add_dependencies(coupled_integration_test sphdem-coupler)
+  LIBS sphdem_coupling RUNS_COUPLER)
 # The fluid and bead XDMF indexes of a short coupled run (real YADE, ~5 s) match their HDF5
 # snapshots (paths, shapes, types, times, units); no bead snapshot at t = 0.
 add_test(NAME coupled_xdmf_matches_hdf5

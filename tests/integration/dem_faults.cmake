@@ -3,7 +3,4 @@
 # loaded 2-core machine (CPU time ~25 s), each test 5 s or less.
 sphdem_add_gtest(dem_faults_integration_test LABEL integration TIMEOUT 60
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/dem_faults_test.cpp
-  LIBS sphdem_transport)
-target_compile_definitions(dem_faults_integration_test PRIVATE
-  SPHDEM_COUPLER_EXE="$<TARGET_FILE:sphdem-coupler>")
-add_dependencies(dem_faults_integration_test sphdem-coupler)
+  LIBS sphdem_transport RUNS_COUPLER)

@@ -4,10 +4,7 @@
 # each test runs one short cases/settling_sphere run (YADE start ~3 s, about 5 s in all).
 sphdem_add_gtest(dem_set_changes_integration_test LABEL integration TIMEOUT 60
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/dem_set_changes_test.cpp
-  LIBS sphdem_transport)
-target_compile_definitions(dem_set_changes_integration_test PRIVATE
-  SPHDEM_COUPLER_EXE="$<TARGET_FILE:sphdem-coupler>")
-add_dependencies(dem_set_changes_integration_test sphdem-coupler)
+  LIBS sphdem_transport RUNS_COUPLER)
 # The same watch over 200 beads (rolling slices), real YADE without a coupler: ~2 s.
 add_test(NAME dem_watch_slices COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/dem_watch_test.py)
 set_tests_properties(dem_watch_slices PROPERTIES LABELS integration TIMEOUT 60 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)

@@ -16,6 +16,20 @@ namespace {
 std::unique_ptr<Simulation> make(const std::string& text, std::vector<std::string> sets = {}) {
   return make_simulation(Params::from_case(CaseFile::parse(text, "test.toml", sets)));
 }
+// The brute-force oracle's neighbours: every j != i of a periodic square of side L within rc
+// of particle i, as f(j, dx, dy, r2) with (dx, dy) = x_i - x_j wrapped to the nearest image.
+template <class F>
+void neighbours_bruteforce(std::size_t i, std::size_t n, const double* x, const double* y, double L, double rc, F&& f) {
+  for (std::size_t j = 0; j < n; ++j) {
+    if (j == i) continue;
+    double dx = x[i] - x[j], dy = y[i] - y[j];
+    dx -= L * std::round(dx / L);
+    dy -= L * std::round(dy / L);
+    const double r2 = dx * dx + dy * dy;
+    if (r2 < rc * rc) f(j, dx, dy, r2);
+  }
+}
+
 const std::string kBox = sphdem::test::fixture_text("box_2d.toml");
 const std::string kPeriodic = sphdem::test::fixture_text("periodic_2d.toml");
 }  // namespace
@@ -178,13 +192,7 @@ TEST(Solver, StressFormMomentumMatchesBruteForce) {
     double amax = 0, err = 0;
     for (std::size_t i = 0; i < n; ++i) {
       double bx = 0, by = 0;
-      for (std::size_t j = 0; j < n; ++j) {
-        if (j == i) continue;
-        double dx = x[i] - x[j], dy = y[i] - y[j];
-        dx -= L * std::round(dx / L);
-        dy -= L * std::round(dy / L);
-        const double r2 = dx * dx + dy * dy;
-        if (r2 >= rc * rc) continue;
+      neighbours_bruteforce(i, n, x, y, L, rc, [&](std::size_t j, double dx, double dy, double r2) {
         const double F = kern.F(std::sqrt(r2));
         const double vx = u[i] - u[j], vy = v[i] - v[j], vdotx = vx * dx + vy * dy;
         double press = pr[i] / (rho[i] * rho[i]) + pr[j] / (rho[j] * rho[j]);
@@ -192,7 +200,7 @@ TEST(Solver, StressFormMomentumMatchesBruteForce) {
         const double visc = p.nu * (rho[i] + rho[j]) / (rho[i] * rho[j]) * r2 * F / (r2 + eta2);
         bx += m[j] * (-press * F * dx + visc * vx);
         by += m[j] * (-press * F * dy + visc * vy);
-      }
+      });
       amax = std::max({amax, std::abs(bx), std::abs(by)});
       err = std::max({err, std::abs(bx - ax[i]), std::abs(by - ay[i])});
     }
@@ -223,18 +231,12 @@ TEST(Solver, ContinuityRateMatchesBruteForce) {
   double big = 0, err = 0, dmax = 0;
   for (std::size_t i = 0; i < n; ++i) {
     double s = 0, diff = 0;
-    for (std::size_t j = 0; j < n; ++j) {
-      if (j == i) continue;
-      double dx = x[i] - x[j], dy = y[i] - y[j];
-      dx -= L * std::round(dx / L);
-      dy -= L * std::round(dy / L);
-      const double r2 = dx * dx + dy * dy;
-      if (r2 >= rc * rc) continue;
+    neighbours_bruteforce(i, n, x, y, L, rc, [&](std::size_t j, double dx, double dy, double r2) {
       const double F = kern.F(std::sqrt(r2)), Vj = m[j] / rho[j];
       s += Vj * ((u[i] - u[j]) * dx + (v[i] - v[j]) * dy) * F;
       const double drho_h = -p.rho0 * (p.gravity[0] * dx + p.gravity[1] * dy) / (p.c0 * p.c0);
       diff += Vj * (rho[j] - rho[i] - drho_h) * r2 * (-F) / (r2 + eta2);
-    }
+    });
     const double want = rho[i] * s + dcoef * diff;
     big = std::max(big, std::abs(want));
     dmax = std::max(dmax, std::abs(dcoef * diff));
