@@ -121,7 +121,7 @@ series_interval = 0.0005
 """, dict(L=L, dx=dx, grad=grad, gw=gw)
 
 
-def analyse(out, info, t_from):
+def analyse(out, info, t_from, dt):
     import h5py
     rows = list(csv.DictReader(l for l in open(os.path.join(out, "timeseries.csv")) if not l.startswith("#")))
     t = np.array([float(r["t_s"]) for r in rows])
@@ -140,7 +140,6 @@ def analyse(out, info, t_from):
     U = EPS * (pf / mf - vb)
     u_mean = float(U[sel].mean())
     ue = ergun_u(info["grad"])
-    dt = float(np.median(np.diff(t)))  # one row per coupling interval (series_interval below it)
     uh = held_bed_u(info["grad"], dt)
     return dict(ratio=info["grad"] / info["gw"], grad=info["grad"], U=u_mean, U_ergun=ue, err=u_mean / ue - 1,
                 dt_couple=dt, U_held_model=uh, err_held_model=u_mean / uh - 1,
@@ -173,14 +172,15 @@ def main():
         case = os.path.join(out, "min_fluidisation.toml")
         open(case, "w").write(text)
         env = dict(os.environ, SPHDEM_MF_N=str(a.n), SPHDEM_MF_D=repr(D), SPHDEM_MF_RHO=repr(RHO_P))
-        r = subprocess.run([a.exe, "run", case, "--quiet", "--overwrite", "--threads", str(a.threads), "--out", out]
+        r = subprocess.run([a.exe, "run", case, "--overwrite", "--threads", str(a.threads), "--out", out]
                            + [x for kv in a.set for x in ("--set", kv)],
                            env=env, capture_output=True, text=True)
         if r.returncode != 0:
             sys.stderr.write(r.stdout + r.stderr)
             print(f"G/G_w = {ratio}: sphdem-coupler failed with exit code {r.returncode}")
             return 1
-        res = analyse(out, info, a.mean_from)
+        dt = [float(l.split("dt_couple = ")[1].split()[0]) for l in (r.stdout + r.stderr).splitlines() if "dt_couple = " in l]
+        res = analyse(out, info, a.mean_from, dt[0] if dt else float("nan"))
         print(json.dumps(res))
         print(f"G/G_w = {ratio}: U = {res['U'] * 1e3:.5f} mm/s, Ergun {res['U_ergun'] * 1e3:.5f} mm/s "
               f"({100 * res['err']:+.3f} %; held-bed model of the drag update "
