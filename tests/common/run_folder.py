@@ -121,13 +121,27 @@ def check_readable(out, checkpoint_format=None):
     return nh, nx
 
 
-def wait_for(pred, timeout=120, poll=0.01):
-    """Waits until pred() holds; `timeout` is a hang guard (far above a normal run), not a limit."""
+def wait_for(pred, timeout=120, poll=0.01, proc=None):
+    """Waits until pred() holds; `timeout` is a hang guard (far above a normal run), not a limit.
+    On the guard the process `proc` (if given) is killed before the test fails."""
     t0 = time.monotonic()
     while not pred():
         if time.monotonic() - t0 > timeout:
+            if proc is not None:
+                proc.kill()
             fail(f"hang guard: the run made no progress to the awaited state within {timeout} s")
         time.sleep(poll)
+
+
+def signal_when(proc, pred, sig, timeout=120):
+    """Sends `sig` to the running `proc` once pred() holds (it must not have ended before) and
+    returns its (exit code, stdout, stderr)."""
+    wait_for(lambda: pred() or proc.poll() is not None, timeout=timeout, proc=proc)
+    if proc.poll() is not None:
+        fail(f"the run ended before it could be interrupted: {proc.stderr.read()}")
+    proc.send_signal(sig)
+    so, se = proc.communicate(timeout=timeout)
+    return proc.returncode, so, se
 
 
 def parse_args(argv, default_seed=19):

@@ -232,19 +232,9 @@ def mode_contacts():
 
 
 def interrupt(out, args, end, sig, after_snapshots):
+    """Starts a run, sends `sig` once it has written `after_snapshots` snapshots."""
     before = file_times(out)
-    proc = start(out, *args, end=end)
-    t_start = time.monotonic()
-    while count_new(out, before) < after_snapshots and proc.poll() is None:
-        if time.monotonic() - t_start > 120:  # hang guard, not a speed limit
-            proc.kill()
-            fail(f"hang guard: fewer than {after_snapshots} new snapshots after 120 s")
-        time.sleep(0.01)
-    if proc.poll() is not None:
-        fail(f"the run ended before it could be interrupted: {proc.stderr.read()}")
-    proc.send_signal(sig)
-    so, se = proc.communicate(timeout=60)
-    return proc.returncode, so, se
+    return rf.signal_when(start(out, *args, end=end), lambda: count_new(out, before) >= after_snapshots, sig)
 
 
 def mode_sigterm():
@@ -356,12 +346,7 @@ def mode_kill9(seed):
         proc = start(out, *args, *(["--restart"] if restart else []), end=end)
         so = started(proc)
         pid = yade_pid(so)
-        t_start = time.monotonic()
-        while count_new(out, before) < n and proc.poll() is None:
-            if time.monotonic() - t_start > 120:  # hang guard, not a speed limit
-                proc.kill()
-                fail(f"hang guard: fewer than {n} new snapshot files after 120 s")
-            time.sleep(0.002)
+        rf.wait_for(lambda: count_new(out, before) >= n or proc.poll() is not None, poll=0.002, proc=proc)
         if proc.poll() is None:
             proc.kill()
             kills += 1

@@ -153,13 +153,7 @@ def mode_bitwise():
 def interrupt(out, args, end, sig, after_snapshots):
     """Starts a run, sends `sig` once it has written `after_snapshots` snapshots; returns the process."""
     before = file_times(out)
-    proc = start(out, *args, end=end)
-    wait_for(lambda: count_new(out, before) >= after_snapshots or proc.poll() is not None)
-    if proc.poll() is not None:
-        fail(f"the run ended before it could be interrupted: {proc.stderr.read()}")
-    proc.send_signal(sig)
-    so, se = proc.communicate(timeout=120)
-    return proc.returncode, so, se
+    return rf.signal_when(start(out, *args, end=end), lambda: count_new(out, before) >= after_snapshots, sig)
 
 
 def mode_sigterm():
