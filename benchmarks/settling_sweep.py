@@ -123,6 +123,7 @@ bridge.run(bead_ids=[b], dim={dim}, dt_crit=1.0)
 
 
 WALL_GAP = None  # bead centre's distance from the x_min wall in dx (None: tank centre)
+TANK_WIDTH = 12  # tank width in dx
 HYDROSTATIC = False  # fluid under gravity (hydrostatic start), buoyancy -V grad p on the bead
 
 
@@ -137,7 +138,7 @@ def make_case(folder, dim, ratio, re, sets):
     t_end = max(15 * tau, min(0.5 * h * h / nu, 10 * h / vt0))
     t_end = min(t_end, 2.0)
     travel = 1.2 * vt0 * t_end
-    n_w = 12  # tank width in dx
+    n_w = TANK_WIDTH
     n_h = max(18, int(math.ceil(travel / dx)) + 12)
     Lw, Lh = n_w * dx, n_h * dx
     # Sound speed: 10 x the bead speed, and the reaction's pressure scale F / (rho A) (A = h^2, 2D
@@ -269,8 +270,11 @@ def main():
     ap.add_argument("--hydrostatic", action="store_true",
                     help="fluid under gravity from a hydrostatic start, buoyancy -V grad p from the SPH "
                          "pressure (default: fluid without gravity, bead under (1 - rho_f/rho_p) g)")
+    ap.add_argument("--width", type=int, default=12, metavar="N",
+                    help="tank width (and depth in 3D) in dx (default 12)")
     a = ap.parse_args()
-    global WALL_GAP, HYDROSTATIC
+    global WALL_GAP, HYDROSTATIC, TANK_WIDTH
+    TANK_WIDTH = a.width
     HYDROSTATIC = a.hydrostatic
     WALL_GAP = a.wall_gap
     cells = [(d, r, re) for d in a.dims for r in a.ratios for re in a.re]

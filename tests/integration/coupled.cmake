@@ -15,9 +15,12 @@ sphdem_add_pvpython_test(coupled_xdmf_opens_in_paraview integration 120
 # Undisturbed fluid velocity (issue 17): one bead settling in 2D (default slab of one diameter) at
 # dx = 3 d, Re_p ~ 10, drag dalla_valle_di_felice_1994, real YADE (benchmarks/settling_sweep.py).
 # Measured against the force balance of the same law: +8.3 % with coupling.undisturbed_velocity
-# = none, -0.8 % (approach to terminal velocity 0.5 %) with filtered_oseen_modes (fluid fraction
-# constant_mass; -0.88 % / +8.3 % with variable_mass). The corrected
+# = none, -0.37 % (approach to terminal velocity 0.46 %) with filtered_oseen_modes (fluid fraction
+# constant_mass; -0.8 % before the bead's own displacement flow was removed too). The corrected
 # run must be within 2 % (approach 5 %), the uncorrected one must miss 2 %. About 10 s each.
+# The coarsest cell, dx = 1.5 d (Re_p ~ 10, 2D, the bead's volume takes 7 % of the fluid at its
+# centre): -1.55 % (approach 1.3 %) with the displacement flow removed, -3.1 % without it, +15.6 %
+# uncorrected; within 2 % (the issue's target, 1.3 x the measured error). About 5 s.
 add_test(NAME settling_undisturbed_velocity_within_2_percent
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/benchmarks/settling_sweep.py --exe $<TARGET_FILE:sphdem-coupler>
           --dims 2 --ratios 3 --re 10 --out ${CMAKE_CURRENT_BINARY_DIR}/settling_undisturbed/on
@@ -26,8 +29,12 @@ add_test(NAME settling_uncorrected_misses_2_percent
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/benchmarks/settling_sweep.py --exe $<TARGET_FILE:sphdem-coupler>
           --dims 2 --ratios 3 --re 10 --out ${CMAKE_CURRENT_BINARY_DIR}/settling_undisturbed/off
           --set coupling.undisturbed_velocity="none" --expect-beyond 2)
+add_test(NAME settling_undisturbed_velocity_coarse_2d_within_2_percent
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/benchmarks/settling_sweep.py --exe $<TARGET_FILE:sphdem-coupler>
+          --dims 2 --ratios 1.5 --re 10 --out ${CMAKE_CURRENT_BINARY_DIR}/settling_undisturbed/coarse
+          --set coupling.undisturbed_velocity="filtered_oseen_modes" --expect-within 2)
 set_tests_properties(settling_undisturbed_velocity_within_2_percent settling_uncorrected_misses_2_percent
-  PROPERTIES LABELS integration TIMEOUT 120)
+  settling_undisturbed_velocity_coarse_2d_within_2_percent PROPERTIES LABELS integration TIMEOUT 120)
 # Fluid fraction in a hydrostatic tank (issue 17): the same bead with gravity in the fluid
 # (hydrostatic start, buoyancy -V grad p from the SPH pressure), fluid fraction on (constant_mass,
 # continuity density, delta-SPH 0.1), default coupling. Measured: +9.7 % (approach 10.9 %, the

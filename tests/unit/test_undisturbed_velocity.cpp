@@ -169,3 +169,26 @@ TEST(UndisturbedVelocity, SphLaplacianSymbol) {
     EXPECT_LE(m.laplacian_symbol(i), k * k * (1 + 1e-4));
   }
 }
+
+// Own displacement flow (fluid fraction on): c = V int W^2 d^Dr / D. The overlap int W^2 against
+// Parseval, int W^(k)^2 d^Dk / (2 pi)^D with the model's kernel transform (3D: k^2 / (2 pi^2) dk,
+// 2D: k / (2 pi) dk), and c for the sweep's coarsest cell (quintic, h = 1.5 d, 2D V = pi d^2 / 6
+// per unit depth of a slab d: c = 0.0185278; 3D 0.0034165, trapezoidal rule in numpy on 3e5
+// points). Measured: Parseval to 8 digits (k to 40 / h), c within 2e-6; tolerances 1e-5 and 1e-5.
+TEST(UndisturbedVelocity, DisplacementCoefficient) {
+  const double d = 1e-3, h = 1.5 * d;
+  for (int dim : {2, 3}) {
+    const auto s = dim == 3 ? setup<sph::QuinticSpline<3>>(3, h, 1e-6, 1.0) : setup<sph::QuinticSpline<2>>(2, h, 1e-6, 1.0);
+    FilteredOseenModes m(s);
+    const double parseval = simpson([&](double k) {
+      const double w = m.kernel_transform(k);
+      return dim == 3 ? k * k * w * w / (2 * pi * pi) : k * w * w / (2 * pi);
+    }, 40.0 / h, 1000);
+    std::printf("  %dD overlap %.8g, Parseval %.8g\n", dim, m.kernel_overlap(), parseval);
+    EXPECT_NEAR(m.kernel_overlap() / parseval, 1.0, 1e-5) << dim << "D";
+    const double V = pi * d * d * d / 6 / (dim == 2 ? d : 1.0);
+    const double expect = dim == 2 ? 0.0185278 : 0.0034165;
+    std::printf("  %dD c = %.6f\n", dim, m.displacement_coefficient(V));
+    EXPECT_NEAR(m.displacement_coefficient(V) / expect, 1.0, 1e-5) << dim << "D";
+  }
+}

@@ -335,10 +335,12 @@ void CoupledSolver::compute_bead_forces() {
       double slip2 = 0;
       std::array<double, 3> us{};
       if (self_) us = self_->velocity(b);
+      // own displacement flow -c (v0 - u) (fluid fraction on): u = (u_s - u_self + c v0) / (1 + c)
+      const double cd = self_ && cp_.fluid_fraction ? self_->displacement_coefficient(vol2_[b]) : 0.0;
       for (int k = 0; k < nd; ++k) {
-        u_self_[3 * b + k] = us[k];
-        u[k] = u_b_[3 * b + k] = s.velocity[k] - us[k];
         v0[k] = v_[3 * b + k];
+        u[k] = u_b_[3 * b + k] = (s.velocity[k] - us[k] + cd * v0[k]) / (1 + cd);
+        u_self_[3 * b + k] = s.velocity[k] - u[k];
         slip2 += (u[k] - v0[k]) * (u[k] - v0[k]);
       }
       slip_[b] = std::sqrt(slip2);

@@ -60,17 +60,23 @@ FilteredOseenModes::FilteredOseenModes(const FilteredOseenSetup& s)
   // normalised by its k = 0 value so that W^(0) = 1 exactly.
   const int nr = 4000;
   const double R = s.support, dr = R / nr;
-  auto transform = [&](double k) {
+  // (by value: kernel_transform() calls it after the constructor has returned)
+  auto transform = [nr, dr, dim = dim_, W = s.W](double k) {
     double sum = 0;
     for (int i = 0; i <= nr; ++i) {
       const double r = i * dr, wgt = (i == 0 || i == nr) ? 1.0 : (i % 2 ? 4.0 : 2.0);
       const double kr = k * r;
-      const double f = dim_ == 3 ? r * r * (kr > 1e-8 ? std::sin(kr) / kr : 1.0) : r * std::cyl_bessel_j(0.0, kr);
-      sum += wgt * s.W(r) * f;
+      const double f = dim == 3 ? r * r * (kr > 1e-8 ? std::sin(kr) / kr : 1.0) : r * std::cyl_bessel_j(0.0, kr);
+      sum += wgt * W(r) * f;
     }
     return sum * dr / 3.0;
   };
   const double w0 = transform(0.0);
+  for (int i = 0; i <= nr; ++i) {  // int W^2 d^Dr (Simpson)
+    const double r = i * dr, wgt = (i == 0 || i == nr) ? 1.0 : (i % 2 ? 4.0 : 2.0), Wr = s.W(r);
+    overlap_ += wgt * Wr * Wr * (dim_ == 3 ? 4 * std::numbers::pi * r * r : 2 * std::numbers::pi * r);
+  }
+  overlap_ *= dr / 3.0;
   // The SPH (Morris et al. 1997) Laplacian in its integral form, 2 sum_j V_j F(r) (u_i - u_j)
   // with F = W'(r) / r, has the Fourier symbol -S(k),
   //   S(k) = 2 int |W'(r)| / r (1 - cos(k.r)) d^D r  (-> k^2 at small k, bounded at large k),

@@ -24,7 +24,8 @@
 // real-space quadrature). Limits: one isolated bead's own disturbance (neighbours' disturbances
 // are real flow and stay in), unbounded fluid apart from the low-wavenumber cut-off k_min = pi / L
 // (L: smallest domain extent), no walls' images, direction changes of the force handled by
-// projecting the modes onto the new direction.
+// projecting the modes onto the new direction. With the fluid fraction on, the bead's own
+// displacement flow (its moving fluid-fraction dip) is removed as well (displacement_coefficient).
 #pragma once
 
 #include <array>
@@ -80,6 +81,16 @@ class FilteredOseenModes {
   // Sampled disturbance per unit force after a constant force held for time t from rest.
   double mobility_at(double w, double t) const;
 
+  // Own displacement flow (fluid fraction on): a bead of volume V (per unit depth in 2D) moving at
+  // slip w through the fluid carries its fluid-fraction dip V W(x - x_b) along; continuity pushes
+  // the fluid aside, an irrotational flux whose kernel sample at the bead is -c w with
+  //   c = V int W^2 d^Dr / D
+  // (Fourier: j_k = -k^ (k^.w) V W^(k), sampled with W^ and averaged over directions). The
+  // coefficient c for a bead of volume V.
+  double displacement_coefficient(double volume) const { return volume * overlap_ / dim_; }
+  // int W^2 d^Dr [1/m^D] of the kernel.
+  double kernel_overlap() const { return overlap_; }
+
   // Fourier transform of the kernel (W^(0) = 1), as used.
   double kernel_transform(double k) const;
   // Wavenumber and Laplacian symbol (k^2, or the SPH S(k)) of a mode.
@@ -92,7 +103,7 @@ class FilteredOseenModes {
  private:
   void longitudinal_step(std::size_t i, double w, double dt, double A, std::array<std::complex<double>, 2>& z) const;
   int dim_;
-  double nu_, rho_, c_, diff_;
+  double nu_, rho_, c_, diff_, overlap_ = 0;
   std::vector<double> k_, lap_, mu_, cT_, cL_;  // per mode: wavenumber, cos angle, weights (transverse, longitudinal)
   std::function<double(double)> kernel_ft_;  // kernel transform (quadrature in r)
   std::size_t n_ = 0;
