@@ -167,6 +167,8 @@ TEST(coupling_DragLimits, DenseLawsReduceToSingleSphereAtEps1) {
           EXPECT_NEAR(gamma_of<DragSchillerNaumann1933>(d, f.rho_f, f.mu, eps, w) / sn, 1.0, rel);
           EXPECT_NEAR(gamma_of<DragDallaValleDiFelice1994>(d, f.rho_f, f.mu, eps, w) /
                           dallavalle_gamma(d, f, w), 1.0, rel);
+          EXPECT_NEAR(gamma_of<DragSyamlalOBrien1988>(d, f.rho_f, f.mu, eps, w) / dallavalle_gamma(d, f, w), 1.0,
+                      rel);
           const double wy = wenyu_single_gamma(d, f, w);
           EXPECT_NEAR(gamma_of<DragWenYu1966>(d, f.rho_f, f.mu, eps, w) / wy, 1.0, rel);
           EXPECT_NEAR(gamma_of<DragErgunWenYu>(d, f.rho_f, f.mu, eps, w) / wy, 1.0, rel);
@@ -187,6 +189,7 @@ TEST(coupling_DragLimits, ZeroSlipIsFiniteAndViscous) {
                      3.0 * pi * mu * d * std::pow(eps, -2.65));
     EXPECT_TRUE(std::isfinite(gamma_of<DragDallaValleDiFelice1994>(d, rho, mu, eps, 0.0)));
     EXPECT_TRUE(std::isfinite(gamma_of<DragErgunWenYu>(d, rho, mu, eps, 0.0)));
+    EXPECT_TRUE(std::isfinite(gamma_of<DragSyamlalOBrien1988>(d, rho, mu, eps, 0.0)));
   }
 }
 
@@ -211,6 +214,7 @@ TEST(coupling_DragLimits, DenseDragIncreasesAsEpsDecreases) {
         expect_monotone_in_eps<DragDallaValleDiFelice1994>(d, f, w);
         expect_monotone_in_eps<DragWenYu1966>(d, f, w);
         expect_monotone_in_eps<DragErgunWenYu>(d, f, w);
+        expect_monotone_in_eps<DragSyamlalOBrien1988>(d, f, w);
       }
     }
   }
@@ -283,6 +287,37 @@ TEST(coupling_DragLaws, DiFeliceExplicitFormula) {
               1e-13);
 }
 
+// Syamlal-O'Brien: a suspension of beads whose drag balances the buoyant weight per bead in a
+// mixture, eps (rho_p - rho_f) g V_p, settles (relative to zero volume flux, U = eps slip) as
+// the Garside & Al-Dibouni (1977) correlation (U/u_t - eps^5.14) / (0.8 eps^2.28 - U/u_t) =
+// 0.06 Re_t, u_t the single bead's terminal velocity with the Dalla Valle C_d: checked against
+// that correlation (solved for U independently) from Re_t ~ 0.3 to ~ 300, eps 0.45 ... 0.85.
+TEST(coupling_DragLaws, SyamlalOBrienReproducesGarsideAlDibouni) {
+  const double rho_f = 1000, mu = 1e-3, g = 9.81, rho_p = 2500;
+  // Solves gamma(s) s = W for s by bisection (gamma s grows with s).
+  auto solve = [&](double d, double eps, double W) {
+    double lo = 0, hi = 10;
+    for (int k = 0; k < 200; ++k) {
+      const double s = 0.5 * (lo + hi);
+      (gamma_of<DragSyamlalOBrien1988>(d, rho_f, mu, eps, s) * s < W ? lo : hi) = s;
+    }
+    return 0.5 * (lo + hi);
+  };
+  for (double d : {1e-4, 3e-4, 1e-3, 3e-3}) {
+    const double W = (rho_p - rho_f) * g * sphere_volume(d);
+    const double ut = solve(d, 1.0, W);
+    EXPECT_NEAR(dallavalle_gamma(d, {rho_f, mu}, ut) * ut / W, 1.0, 1e-12);
+    const double Re_t = rho_f * d * ut / mu;
+    for (double eps : {0.45, 0.6, 0.75, 0.85}) {
+      const double U = eps * solve(d, eps, eps * W);
+      // Garside-Al-Dibouni solved for U/u_t: (x - A) = a (B - x) with a = 0.06 Re_t.
+      const double A = std::pow(eps, 5.14), B = 0.8 * std::pow(eps, 2.28), a = 0.06 * Re_t;
+      const double x = (A + a * B) / (1 + a);
+      EXPECT_NEAR(U / ut / x, 1.0, 1e-9) << "d " << d << " eps " << eps << " Re_t " << Re_t;
+    }
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Registry
 // ---------------------------------------------------------------------------
@@ -308,7 +343,8 @@ TEST(coupling_DragRegistry, NamesMapToClasses) {
   expect_registry_gives<DragDallaValleDiFelice1994>("dalla_valle_di_felice_1994");
   expect_registry_gives<DragWenYu1966>("wen_yu_1966");
   expect_registry_gives<DragErgunWenYu>("ergun_wen_yu_gidaspow_1994");
-  EXPECT_EQ(drag_law_names().size(), 6u);
+  expect_registry_gives<DragSyamlalOBrien1988>("syamlal_obrien_1988");
+  EXPECT_EQ(drag_law_names().size(), 7u);
 }
 
 TEST(coupling_DragRegistry, UnknownNameListsValidNames) {

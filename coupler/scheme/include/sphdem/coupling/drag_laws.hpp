@@ -219,4 +219,40 @@ struct DragErgunWenYu {
   }
 };
 
+/// Syamlal & O'Brien (1988, Int. J. Multiphase Flow 14:473; MFIX report 1987): the Dalla Valle
+/// drag coefficient evaluated at Re_s / V_r, with V_r the terminal-velocity ratio of a
+/// suspension to a single sphere from the Garside & Al-Dibouni (1977, Ind. Eng. Chem. Process
+/// Des. Dev. 16:206) correlation, written for the interstitial slip:
+///   K     = 3/4 eps (1-eps) rho_f |u-v| C_d(Re_s / V_r) / (V_r^2 d)      [kg/(m^3 s)]
+///   C_d   = (0.63 + 4.8 sqrt(V_r / Re_s))^2,  Re_s = rho_f d |u-v| / mu  (interstitial)
+///   V_r   = 1/2 (A - 0.06 Re_s + sqrt((0.06 Re_s)^2 + 0.12 Re_s (2B - A) + A^2))
+///   A     = eps^4.14,  B = 0.8 eps^1.28 (eps <= 0.85), eps^2.65 (eps > 0.85)
+/// Per bead gamma = K V_p / (1-eps) = (pi/8) rho_f d^2 eps C_d |u-v| / V_r^2, evaluated as
+///   C_d |u-v| = (0.63 sqrt|u-v| + 4.8 sqrt(mu V_r / (rho_f d)))^2   (finite at zero slip).
+/// By construction a suspension whose drag balances its buoyant weight per bead
+/// eps (rho_p - rho_f) g V_p (buoyancy from the mixture's pressure gradient) settles with
+/// the interstitial slip V_r u_t, i.e. the bead velocity relative to zero volume flux
+/// U = eps V_r u_t: the Garside–Al-Dibouni correlation (U/u_t - eps^5.14) /
+/// (eps B - U/u_t) = 0.06 Re_t (eps B = 0.8 eps^2.28 for eps <= 0.85), the hindered-settling
+/// data the law was fitted to.
+/// At eps = 1, V_r = 1: the isolated sphere with the Dalla Valle C_d (as
+/// dalla_valle_di_felice_1994). Re_p reported as for the other dense laws (superficial slip).
+struct DragSyamlalOBrien1988 {
+  static constexpr std::string_view name = "syamlal_obrien_1988";
+  static constexpr bool dense = true;
+  [[nodiscard]] static double velocity_ratio(double eps, double Re_s) noexcept {
+    const double A = std::pow(eps, 4.14);
+    const double B = eps <= 0.85 ? 0.8 * std::pow(eps, 1.28) : std::pow(eps, 2.65);
+    const double a = 0.06 * Re_s;
+    return 0.5 * (A - a + std::sqrt(a * a + 2.0 * a * (2.0 * B - A) + A * A));
+  }
+  [[nodiscard]] static DragResult evaluate(const DragInput& in) noexcept {
+    const double Re_s = in.rho_f * in.d * in.slip / in.mu;
+    const double Vr = velocity_ratio(in.eps, Re_s);
+    const double s = 0.63 * std::sqrt(in.slip) + 4.8 * std::sqrt(in.mu * Vr / (in.rho_f * in.d));
+    const double g = 0.125 * std::numbers::pi * in.rho_f * in.d * in.d * in.eps * s * s / (Vr * Vr);
+    return {g, particle_reynolds(in)};
+  }
+};
+
 }  // namespace sphdem::coupling

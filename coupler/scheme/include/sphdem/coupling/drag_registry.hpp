@@ -53,7 +53,8 @@ class DragLawAdapter final : public DragLaw {
 
 /// All registered laws, in registry order.
 using DragLawTypes = std::tuple<DragStokes, DragSchillerNaumann1933, DragDiFelice1994,
-                                DragDallaValleDiFelice1994, DragWenYu1966, DragErgunWenYu>;
+                                DragDallaValleDiFelice1994, DragWenYu1966, DragErgunWenYu,
+                                DragSyamlalOBrien1988>;
 
 /// The stable names accepted by make_drag_law / visit_drag_law.
 [[nodiscard]] constexpr auto drag_law_names() noexcept {
