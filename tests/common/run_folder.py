@@ -160,3 +160,11 @@ def parse_args(argv, default_seed=19):
     program, case, work = os.path.abspath(program), os.path.abspath(case), os.path.abspath(work)
     os.makedirs(work, exist_ok=True)
     return program, case, mode, work, seed
+
+
+def interrupt(start, out, pattern, sig, after_snapshots):
+    """Starts a run (start() returns the process), sends `sig` once it has written
+    `after_snapshots` new snapshots (names matching `pattern`) in `out`; returns its
+    (exit code, stdout, stderr)."""
+    before = file_times(out, pattern)
+    return signal_when(start(), lambda: count_new(out, pattern, before) >= after_snapshots, sig)

@@ -232,9 +232,7 @@ def mode_contacts():
 
 
 def interrupt(out, args, end, sig, after_snapshots):
-    """Starts a run, sends `sig` once it has written `after_snapshots` snapshots."""
-    before = file_times(out)
-    return rf.signal_when(start(out, *args, end=end), lambda: count_new(out, before) >= after_snapshots, sig)
+    return rf.interrupt(lambda: start(out, *args, end=end), out, SNAPSHOTS, sig, after_snapshots)
 
 
 def mode_sigterm():

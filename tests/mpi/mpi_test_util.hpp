@@ -6,6 +6,8 @@
 #include <array>
 #include <cstddef>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "sphdem/sph/mpi/decomposition.hpp"
@@ -89,6 +91,16 @@ inline std::vector<double> allgather(const std::vector<double>& v, MPI_Comm comm
   std::vector<double> out(tot);
   MPI_Allgatherv(v.data(), n, MPI_DOUBLE, out.data(), cnt.data(), dis.data(), MPI_DOUBLE, comm);
   return out;
+}
+
+// The message of the exception f() throws ("no exception" if none).
+inline std::string what(auto f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "no exception";
 }
 
 }  // namespace sphdem::sph::mpi::test

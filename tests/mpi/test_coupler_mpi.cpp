@@ -175,6 +175,21 @@ void print(const char* name, const Deviation& d) {
                 name, T::size(), d.bx, d.bv, d.bf, d.bead_travel, d.x, d.v, d.rho, d.p, d.eps);
 }
 
+// Prints the deviations, then checks each against its bound (bead_travel: the least travel, so
+// that the beads moved enough for the comparison to mean something).
+void expect_below(const char* name, const Deviation& d, const Deviation& bound) {
+  print(name, d);
+  EXPECT_GT(d.bead_travel, bound.bead_travel) << name << ": beads, m";
+  EXPECT_LT(d.bx, bound.bx) << name << ": bead positions, m";
+  EXPECT_LT(d.bv, bound.bv) << name << ": bead velocities, m/s";
+  EXPECT_LT(d.bf, bound.bf) << name << ": bead forces, N";
+  EXPECT_LT(d.x, bound.x) << name << ": fluid positions, m";
+  EXPECT_LT(d.v, bound.v) << name << ": fluid velocities, m/s";
+  EXPECT_LT(d.rho, bound.rho) << name << ": density, kg/m^3";
+  EXPECT_LT(d.p, bound.p) << name << ": pressure, Pa";
+  EXPECT_LT(d.eps, bound.eps) << name << ": fluid fraction";
+}
+
 }  // namespace
 
 // 12 beads drifting at 4 mm/s through fluid moving at 1 mm/s, 60 intervals: drag, reaction and
@@ -183,17 +198,10 @@ TEST(CouplerMpi, PeriodicBoxBeadsMatchSerial) {
   const Case c = load(kPeriodicBox, kPeriodicBoxSets);
   const auto beads = bead_grid(4, 3, 0.0011, 0.0013, 0.0006, 1e-4, 2500, {0.004, 0, 0});
   const Deviation d = compare(c, beads, {0, 0, 0}, 60);
-  print("periodic box", d);
   // Scales: L = 4e-3 m, speeds 4e-3 m/s, bead forces ~1e-7 N, rho0 1000, p ~ rho c^2 = 10 Pa.
-  EXPECT_GT(d.bead_travel, 1e-4);
-  EXPECT_LT(d.bx, 1e-15) << "m";
-  EXPECT_LT(d.bv, 1e-14) << "m/s";
-  EXPECT_LT(d.bf, 1e-18) << "N";
-  EXPECT_LT(d.x, 1e-15) << "m";
-  EXPECT_LT(d.v, 1e-14) << "m/s";
-  EXPECT_LT(d.rho, 1e-10) << "kg/m^3";
-  EXPECT_LT(d.p, 1e-10) << "Pa";
-  EXPECT_LT(d.eps, 1e-13);
+  expect_below("periodic box", d,
+               {.bx = 1e-15, .bv = 1e-14, .bf = 1e-18, .x = 1e-15, .v = 1e-14, .rho = 1e-10, .p = 1e-10, .eps = 1e-13,
+                .bead_travel = 1e-4});
 }
 
 // 8 beads 2.5 times as dense as the fluid settling in a tank at hydrostatic rest, 60 intervals.
@@ -201,17 +209,10 @@ TEST(CouplerMpi, SettlingInTankMatchesSerial) {
   const Case c = load(kTank, kTankSets);
   const auto beads = bead_grid(4, 2, 0.0011, 0.0025, 0.0006, 1e-4, 2500, {0, 0, 0});
   const Deviation d = compare(c, beads, {0, -9.81, 0}, 60);
-  print("settling tank", d);
   // Scales: H = 4e-3 m, settling ~1e-2 m/s, weight ~4e-8 N, p ~ rho g H = 40 Pa.
-  EXPECT_GT(d.bead_travel, 1e-6);
-  EXPECT_LT(d.bx, 1e-15) << "m";
-  EXPECT_LT(d.bv, 1e-13) << "m/s";
-  EXPECT_LT(d.bf, 1e-18) << "N";
-  EXPECT_LT(d.x, 1e-15) << "m";
-  EXPECT_LT(d.v, 1e-13) << "m/s";
-  EXPECT_LT(d.rho, 1e-9) << "kg/m^3";
-  EXPECT_LT(d.p, 1e-7) << "Pa";
-  EXPECT_LT(d.eps, 1e-13);
+  expect_below("settling tank", d,
+               {.bx = 1e-15, .bv = 1e-13, .bf = 1e-18, .x = 1e-15, .v = 1e-13, .rho = 1e-9, .p = 1e-7, .eps = 1e-13,
+                .bead_travel = 1e-6});
 }
 
 namespace {

@@ -28,15 +28,6 @@ struct Case {
   double w;
 };
 
-std::string what(auto f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "no exception";
-}
-
 void run_case(const Case& c) {
   SCOPED_TRACE(c.name);
   const int P = t::size(), me = t::rank(), D = c.dom.dim;
@@ -144,7 +135,7 @@ TEST(Halo, BadUseIsRejectedWithAReason) {
     // A position outside the periodic box (not wrapped) on rank 0: every rank fails.
     ParticleSet bad = ps;
     if (me == 0 && bad.size() > 0) bad.ptr("position", 0)[0] = 1.0;
-    const std::string m = what([&] { halo.plan(bad); });
+    const std::string m = t::what([&] { halo.plan(bad); });
     if (me == 0) {
       EXPECT_NE(m.find("outside the periodic box on axis 0"), std::string::npos) << m;
     } else {
@@ -152,13 +143,13 @@ TEST(Halo, BadUseIsRejectedWithAReason) {
     }
   }
   halo.plan(ps);
-  EXPECT_NE(what([&] { halo.exchange(ps, {"density", "pressure"}); }).find("no particle field 'pressure'"),
+  EXPECT_NE(t::what([&] { halo.exchange(ps, {"density", "pressure"}); }).find("no particle field 'pressure'"),
             std::string::npos);
-  EXPECT_NE(what([&] { halo.exchange(ps, {"density", "density"}); }).find("listed twice"), std::string::npos);
+  EXPECT_NE(t::what([&] { halo.exchange(ps, {"density", "density"}); }).find("listed twice"), std::string::npos);
   halo.exchange(ps, {"position"});
   ps.resize(ps.size() + 1);
-  EXPECT_NE(what([&] { halo.exchange(ps, {"density"}); }).find("plan() again"), std::string::npos);
-  EXPECT_NE(what([&] { Halo h(dec, 2.0, MPI_COMM_WORLD); }).find("exceeds the periodic length"), std::string::npos);
+  EXPECT_NE(t::what([&] { halo.exchange(ps, {"density"}); }).find("plan() again"), std::string::npos);
+  EXPECT_NE(t::what([&] { Halo h(dec, 2.0, MPI_COMM_WORLD); }).find("exceeds the periodic length"), std::string::npos);
   if (P > 1) {
     // A particle left on a rank that does not own it.
     ParticleSet stray = t::slice(x, 2, me, P);
@@ -167,7 +158,7 @@ TEST(Halo, BadUseIsRejectedWithAReason) {
       const double p[2] = {stray.ptr("position", 0)[i], stray.ptr("position", 1)[i]};
       unowned = unowned || dec.owner(p) != me;
     }
-    const std::string m = what([&] { halo.plan(stray); });
+    const std::string m = t::what([&] { halo.plan(stray); });
     if (unowned) { EXPECT_NE(m.find("call migrate() before plan()"), std::string::npos) << m; }
   }
 }

@@ -32,15 +32,6 @@ void check_migrated(const ParticleSet& ps, const Decomposition& dec, std::size_t
   for (std::size_t i = 0; i < N; ++i) ASSERT_EQ(all[i], static_cast<double>(i)) << "id missing or twice";
 }
 
-std::string what(auto f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "no exception";
-}
-
 }  // namespace
 
 TEST(Migrate, EveryParticleEndsOnItsOwnerOnce) {
@@ -132,13 +123,13 @@ TEST(Migrate, BadInputFailsOnEveryRank) {
   {
     ParticleSet ps = t::slice(x, 2, me, P);
     if (me == P - 1) ps.declare(FieldSpec{"extra", 1, "-", "", true});
-    const std::string m = what([&] { migrate(ps, dec, MPI_COMM_WORLD); });
+    const std::string m = t::what([&] { migrate(ps, dec, MPI_COMM_WORLD); });
     if (P > 1) { EXPECT_NE(m.find("registries differ"), std::string::npos) << m; }
   }
   {
     ParticleSet ps = t::slice(x, 2, me, P);
     if (ps.size() > 0 && me == 0) ps.ptr("position", 1)[0] = NAN;
-    const std::string m = what([&] { migrate(ps, dec, MPI_COMM_WORLD); });
+    const std::string m = t::what([&] { migrate(ps, dec, MPI_COMM_WORLD); });
     if (me == 0) {
       EXPECT_NE(m.find("non-finite position on axis 1"), std::string::npos) << m;
     } else {
@@ -147,9 +138,9 @@ TEST(Migrate, BadInputFailsOnEveryRank) {
   }
   {
     ParticleSet ps = t::slice(x, 2, me, P);
-    EXPECT_NE(what([&] { migrate(ps, dec, MPI_COMM_WORLD, "pos"); }).find("no particle field 'pos'"), std::string::npos);
+    EXPECT_NE(t::what([&] { migrate(ps, dec, MPI_COMM_WORLD, "pos"); }).find("no particle field 'pos'"), std::string::npos);
     const Decomposition wrong = Decomposition::slabs(dom, P + 1);
-    EXPECT_NE(what([&] { migrate(ps, wrong, MPI_COMM_WORLD); }).find("the communicator"), std::string::npos);
+    EXPECT_NE(t::what([&] { migrate(ps, wrong, MPI_COMM_WORLD); }).find("the communicator"), std::string::npos);
   }
 }
 

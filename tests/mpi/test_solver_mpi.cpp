@@ -114,21 +114,18 @@ Deviation compare(const Params& p, int steps, long* repartitions = nullptr,
 }  // namespace
 
 // Lid-driven cavity (TVF, EDAC, summation density, moving lid walls): 20 x 20, 200 steps (the lid
-// wall particles wrap around their own extent and the lists are rebuilt several times).
+// wall particles wrap around their own extent and the lists are rebuilt several times); with
+// recursive bisection and with slabs (cuts along the longest axis only).
 TEST(SolverMpi, CavityMatchesSerial) {
   const Params p = case_params("cavity/cavity.toml", {"sph.spacing=5e-4"});
-  const Deviation d = compare(p, 200);
-  // U = 0.01 m/s, dx = 5e-4 m, rho0 = 1000 kg/m^3, c0 = 0.1 m/s: tolerances ~1e-9 of each scale.
-  expect_below(d, {1e-12, 1e-11, 1e-8, 1e-8, 1e-9}, "cavity");
-}
-
-// The same with slabs (cuts along the longest axis only) instead of recursive bisection.
-TEST(SolverMpi, CavityWithSlabsMatchesSerial) {
-  const Params p = case_params("cavity/cavity.toml", {"sph.spacing=5e-4"});
-  sphdem::sph::mpi::MpiDistributionOptions opt;
-  opt.axes = sphdem::sph::mpi::Decomposition::Axes::Slabs;
-  const Deviation d = compare(p, 200, nullptr, opt);
-  expect_below(d, {1e-12, 1e-11, 1e-8, 1e-8, 1e-9}, "cavity (slabs)");
+  using Axes = sphdem::sph::mpi::Decomposition::Axes;
+  for (const auto& [axes, label] : {std::pair{Axes::Bisection, "cavity"}, std::pair{Axes::Slabs, "cavity (slabs)"}}) {
+    sphdem::sph::mpi::MpiDistributionOptions opt;
+    opt.axes = axes;
+    const Deviation d = compare(p, 200, nullptr, opt);
+    // U = 0.01 m/s, dx = 5e-4 m, rho0 = 1000 kg/m^3, c0 = 0.1 m/s: tolerances ~1e-9 of each scale.
+    expect_below(d, {1e-12, 1e-11, 1e-8, 1e-8, 1e-9}, label);
+  }
 }
 
 // Taylor-Green vortex: periodic on both axes (images across ranks and of a rank itself).

@@ -151,9 +151,7 @@ def mode_bitwise():
 
 
 def interrupt(out, args, end, sig, after_snapshots):
-    """Starts a run, sends `sig` once it has written `after_snapshots` snapshots; returns the process."""
-    before = file_times(out)
-    return rf.signal_when(start(out, *args, end=end), lambda: count_new(out, before) >= after_snapshots, sig)
+    return rf.interrupt(lambda: start(out, *args, end=end), out, NAME, sig, after_snapshots)
 
 
 def mode_sigterm():
@@ -232,12 +230,17 @@ def sha(path):
         return hashlib.sha256(f.read()).hexdigest()
 
 
-def mode_full_disk():
+def finished_run(end):
+    """A fresh run to `end` with a checkpoint every 50 steps: (folder, its options, last checkpoint)."""
     out = os.path.join(WORK, "run")
     rm(out)
     args = BASE + ["--set", "output.checkpoint_interval_steps=50"]
-    sph(out, *args, end=0.2, check=0)
-    ck = checkpoints(out)[-1]
+    sph(out, *args, end=end, check=0)
+    return out, args, checkpoints(out)[-1]
+
+
+def mode_full_disk():
+    out, args, ck = finished_run(0.2)
     good = sha(ck)
     snap = max(os.path.getsize(os.path.join(out, f)) for f in snapshot_files(out))
     cks = os.path.getsize(ck)
@@ -400,11 +403,7 @@ def mode_folders():
 
 
 def mode_bad_restart():
-    out = os.path.join(WORK, "run")
-    rm(out)
-    args = BASE + ["--set", "output.checkpoint_interval_steps=50"]
-    sph(out, *args, end=0.1, check=0)
-    ck = checkpoints(out)[-1]
+    out, args, ck = finished_run(0.1)
     listing = sorted(os.listdir(out))
     snap = os.path.join(out, snapshot_files(out)[0])
     for what, extra, want in (

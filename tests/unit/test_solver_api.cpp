@@ -16,6 +16,15 @@ namespace {
 std::unique_ptr<Simulation> make(const std::string& text, std::vector<std::string> sets = {}) {
   return make_simulation(Params::from_case(CaseFile::parse(text, "test.toml", sets)));
 }
+// The fields a brute-force oracle reads, of a 2D particle set.
+struct Fields2D {
+  explicit Fields2D(const ParticleSet& ps)
+      : n(ps.size()), x(ps.ptr("position", 0)), y(ps.ptr("position", 1)), u(ps.ptr("velocity", 0)),
+        v(ps.ptr("velocity", 1)), rho(ps.ptr("density")), m(ps.ptr("mass")) {}
+  std::size_t n;
+  const double *x, *y, *u, *v, *rho, *m;
+};
+
 // The brute-force oracle's neighbours: every j != i of a periodic square of side L within rc
 // of particle i, as f(j, dx, dy, r2) with (dx, dy) = x_i - x_j wrapped to the nearest image.
 template <class F>
@@ -182,10 +191,9 @@ TEST(Solver, StressFormMomentumMatchesBruteForce) {
                                 "initial.velocity_field=\"taylor_green\"", "initial.velocity_amplitude=0.01"});
     const auto& ps = sim->particles();
     const auto& p = sim->params();
-    const std::size_t n = ps.size();
-    const double *x = ps.ptr("position", 0), *y = ps.ptr("position", 1);
-    const double *u = ps.ptr("velocity", 0), *v = ps.ptr("velocity", 1);
-    const double *rho = ps.ptr("density"), *pr = ps.ptr("pressure"), *m = ps.ptr("mass");
+    const Fields2D f(ps);
+    const std::size_t n = f.n;
+    const double *x = f.x, *y = f.y, *u = f.u, *v = f.v, *rho = f.rho, *m = f.m, *pr = ps.ptr("pressure");
     const double *ax = ps.ptr("acceleration", 0), *ay = ps.ptr("acceleration", 1);
     const QuinticSpline<2> kern(p.h);
     const double L = 0.01, rc = 3.0 * p.h, eta2 = 0.01 * p.h * p.h;
@@ -222,10 +230,9 @@ TEST(Solver, ContinuityRateMatchesBruteForce) {
                               "initial.velocity_field=\"taylor_green\"", "initial.velocity_amplitude=0.01"});
   const auto& ps = sim->particles();
   const auto& p = sim->params();
-  const std::size_t n = ps.size();
-  const double *x = ps.ptr("position", 0), *y = ps.ptr("position", 1);
-  const double *u = ps.ptr("velocity", 0), *v = ps.ptr("velocity", 1);
-  const double *rho = ps.ptr("density"), *m = ps.ptr("mass"), *rate = ps.ptr("density_rate");
+  const Fields2D f(ps);
+  const std::size_t n = f.n;
+  const double *x = f.x, *y = f.y, *u = f.u, *v = f.v, *rho = f.rho, *m = f.m, *rate = ps.ptr("density_rate");
   const QuinticSpline<2> kern(p.h);
   const double L = 0.01, rc = 3.0 * p.h, eta2 = 0.01 * p.h * p.h, dcoef = 2.0 * p.delta * p.h * p.c0;
   double big = 0, err = 0, dmax = 0;
