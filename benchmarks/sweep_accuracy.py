@@ -14,9 +14,19 @@ the DEM side) is swept over the SPH spacing; its error is the relative terminal-
 against Schiller-Naumann (8.05676 mm/s), and its CPU time includes the YADE process.
 Every row also has the wall time.
 
+The single-bead settling sweep of issue 17 (benchmarks/settling_sweep.py: one d = 0.5 mm bead,
+YADE, drag dalla_valle_di_felice_1994, fluid without gravity) is run over dx/d at the given
+Re_p, in 2D (slab d) and 3D, with coupling.undisturbed_velocity = none and filtered_oseen_modes;
+its error is the relative terminal-velocity error against the force balance of the same law, its
+CPU time the coupler's and YADE's (one SPH thread). Second figure (--bead-png): error against
+dx/d and against CPU time. --only bead_sweep runs this part alone.
+
 Usage: benchmarks/sweep_accuracy.py [--nx 20 30 40 50 70 100] [--schemes tvf_edac tvf_eos]
                                     [--pysph-nx 25 50 100] [--tg-nx 25 50 100] [--end 10]
                                     [--settle-dx 2e-3 1e-3 5e-4 2.5e-4] [--csv FILE] [--png FILE]
+                                    [--bead-ratios 1.5 2 3 4 6 10] [--bead-re 10] [--bead-dims 2 3]
+                                    [--bead-csv FILE] [--bead-png FILE]
+                                    [--only cavity pysph taylor_green settling_sphere bead_sweep]
 """
 import argparse
 import csv
@@ -33,6 +43,7 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 sys.path.insert(0, HERE)
 import cavity_profiles  # noqa: E402
+import settling_sweep  # noqa: E402
 import taylor_green  # noqa: E402
 from compare_cavity_peers import run_pysph  # noqa: E402
 
@@ -78,6 +89,55 @@ def run_settling(coupler, dx, out):
     return cpu, wall, abs(v / V_SETTLE - 1.0), ""
 
 
+def run_bead_sweep(a, tmp):
+    """Single-bead settling over dx/d, correction off and on: rows with CPU time and error."""
+    rows = []
+    for dim in a.bead_dims:
+        for re in a.bead_re:
+            for method in ("none", "filtered_oseen_modes"):
+                for r in a.bead_ratios:
+                    c0, w0 = cpu_children(), time.perf_counter()
+                    row = settling_sweep.run_cell(a.coupler, os.path.join(tmp, f"bead_{method}"), dim, r, re,
+                                                  [f'coupling.undisturbed_velocity="{method}"',
+                                                   "coupling.dem_start_timeout=600"])  # YADE import on a loaded machine
+                    cpu, wall = cpu_children() - c0, time.perf_counter() - w0
+                    out = dict(dim=dim, re_target=re, ratio=r, method=method, cpu_s=cpu, wall_s=wall,
+                               err_pct=row.get("err_pct", float("nan")), approach_pct=row.get("approach_pct", float("nan")),
+                               n_fluid=row["n_w"] ** (dim - 1) * row["n_h"], note=row.get("error", "")[-200:])
+                    rows.append(out)
+                    print(f"bead sweep {dim}D Re_p ~ {re:g} dx/d = {r:g} {method}: {cpu:.1f} s CPU, {wall:.1f} s wall, "
+                          f"error {out['err_pct']:+.2f} % (approach {out['approach_pct']:.2f} %) {out['note']}", flush=True)
+    return rows
+
+
+def plot_bead_sweep(rows, png):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axs = plt.subplots(1, 2, figsize=(12, 4.8), dpi=100)
+    keys = sorted({(r["dim"], r["re_target"], r["method"]) for r in rows})
+    for dim, re, method in keys:
+        rs = [r for r in rows if (r["dim"], r["re_target"], r["method"]) == (dim, re, method) and math.isfinite(r["err_pct"])]
+        style = ("-" if method != "none" else "--") + ("o" if dim == 2 else "s")
+        lab = f"{dim}D Re_p {re:g}, {'corrected' if method != 'none' else 'uncorrected'}"
+        axs[0].loglog([r["ratio"] for r in rs], [max(abs(r["err_pct"]), 1e-3) for r in rs], style, label=lab)
+        axs[1].loglog([r["cpu_s"] for r in rs], [max(abs(r["err_pct"]), 1e-3) for r in rs], style, label=lab)
+        for r in rs:
+            axs[1].annotate(f"{r['ratio']:g}", (r["cpu_s"], max(abs(r["err_pct"]), 1e-3)), fontsize=7,
+                            xytext=(3, 3), textcoords="offset points")
+    for ax in axs:
+        ax.axhline(2.0, color="k", lw=0.8, ls=":")
+        ax.set_ylabel("|terminal-velocity error| [%] (force balance of the same law)")
+        ax.grid(True, which="both", alpha=0.3)
+    axs[0].set_xlabel("SPH spacing dx / bead diameter d")
+    axs[1].set_xlabel("CPU time of the run (coupler + YADE, one SPH thread) [s]; labels: dx/d")
+    axs[0].legend(fontsize=7)
+    axs[0].set_title("single bead settling: error against resolution")
+    axs[1].set_title("error against CPU time (dotted: the issue's 2 %)")
+    fig.tight_layout()
+    fig.savefig(png)
+
+
 def slope(ns, errs):
     pts = [(math.log(n), math.log(e)) for n, e in zip(ns, errs) if e and e > 0 and math.isfinite(e)]
     if len(pts) < 2:
@@ -96,12 +156,30 @@ def main():
     ap.add_argument("--settle-dx", type=float, nargs="*", default=[2e-3, 1e-3, 5e-4, 2.5e-4],
                     help="SPH spacings of the coupled settling sphere [m]")
     ap.add_argument("--end", type=float, default=10.0, help="cavity end time [s]")
+    ap.add_argument("--bead-ratios", type=float, nargs="*", default=[1.5, 2, 3, 4, 6, 10],
+                    help="dx/d of the single-bead settling sweep")
+    ap.add_argument("--bead-re", type=float, nargs="+", default=[10.0], help="Re_p of the single-bead sweep")
+    ap.add_argument("--bead-dims", type=int, nargs="+", default=[2, 3])
+    ap.add_argument("--bead-csv", default=os.path.join(HERE, "results", "sweep_accuracy_settling.csv"))
+    ap.add_argument("--bead-png", default=os.path.join(HERE, "results", "sweep_accuracy_settling.png"))
+    parts = ["cavity", "pysph", "taylor_green", "settling_sphere", "bead_sweep"]
+    ap.add_argument("--only", nargs="+", choices=parts, default=parts, help="run only these parts")
     ap.add_argument("--sph", default=os.path.join(ROOT, "build", "sph_engine", "sph"))
     ap.add_argument("--coupler", default=os.path.join(ROOT, "build", "coupler", "app", "sphdem-coupler"))
     ap.add_argument("--csv", default=os.path.join(HERE, "results", "sweep_accuracy.csv"))
     ap.add_argument("--png", default=os.path.join(HERE, "results", "sweep_accuracy.png"))
     a = ap.parse_args()
-    if not os.access(a.sph, os.X_OK):
+    if "cavity" not in a.only:
+        a.schemes = []
+    if "pysph" not in a.only:
+        a.pysph_nx = []
+    if "taylor_green" not in a.only:
+        a.tg_nx = []
+    if "settling_sphere" not in a.only:
+        a.settle_dx = []
+    if "bead_sweep" not in a.only:
+        a.bead_ratios = []
+    if (a.schemes or a.tg_nx) and not os.access(a.sph, os.X_OK):
         raise SystemExit(f"sweep_accuracy.py: error: no sph program at '{a.sph}' (build first or pass --sph)")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -146,6 +224,17 @@ def main():
                              wall_s=wall, error=err, error_u=float("nan"), error_v=float("nan"), note=note))
             print(f"settling_sphere N = {n} (dx = {dx:g} m): {cpu:.1f} s CPU, {wall:.1f} s wall, "
                   f"terminal-velocity error {err:.4f} {note}", flush=True)
+        bead_rows = run_bead_sweep(a, tmp) if a.bead_ratios else []
+    if bead_rows:
+        os.makedirs(os.path.dirname(a.bead_csv), exist_ok=True)
+        with open(a.bead_csv, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(bead_rows[0].keys()))
+            w.writeheader()
+            w.writerows(bead_rows)
+        plot_bead_sweep(bead_rows, a.bead_png)
+        print(f"bead sweep table: {a.bead_csv}\nbead sweep figure: {a.bead_png}")
+    if not rows:
+        return
     os.makedirs(os.path.dirname(a.csv), exist_ok=True)
     with open(a.csv, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))

@@ -52,7 +52,9 @@ void register_coupling_keys() {
                  "before the drag law (docs/physics-coupling-choices.md, \"Undisturbed fluid "
                  "velocity\"): `none` (the sampled velocity) or `filtered_oseen_modes` (linearised "
                  "Oseen response to the bead's kernel-spread reaction, sampled with the kernel, "
-                 "transient, per bead).");
+                 "transient, per bead, and with the fluid fraction on the bead's own displacement "
+                 "flow). A model of isolated beads: in dense beds it removes real flow (packed bed "
+                 "eps = 0.6: superficial velocity -36 %), hence not the default.");
     for (auto n : undisturbed_velocity_names) s.choices.emplace_back(n);
     k.push_back(s);
   }
