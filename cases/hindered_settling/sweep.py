@@ -56,6 +56,14 @@ def drag_gamma(law, d, rho, mu, eps, s):
         if eps >= 0.8:
             return drag_gamma("wen_yu_1966", d, rho, mu, eps, s)
         return 25 * math.pi * mu * d * (1 - eps) / eps + 1.75 * math.pi / 6 * rho * d * d * s
+    if law == "syamlal_obrien_1988":
+        res = rho * d * s / mu
+        A = eps ** 4.14
+        B = 0.8 * eps ** 1.28 if eps <= 0.85 else eps ** 2.65
+        a = 0.06 * res
+        vr = 0.5 * (A - a + math.sqrt(a * a + 2 * a * (2 * B - A) + A * A))
+        c = 0.63 * math.sqrt(s) + 4.8 * math.sqrt(mu * vr / (rho * d))
+        return 0.125 * math.pi * rho * d * d * eps * c * c / (vr * vr)
     raise ValueError(f"sweep.py: no Python form of drag law '{law}'")
 
 
