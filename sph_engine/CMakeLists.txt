@@ -10,7 +10,8 @@ add_library(sphdem_sph
   src/scene.cpp
   src/checkpoint.cpp
   src/h5_memory.cpp
-  src/file_io.cpp)
+  src/file_io.cpp
+  src/threads.cpp)
 sphdem_library(sphdem_sph sph)
 target_link_libraries(sphdem_sph
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX

@@ -35,6 +35,7 @@
 #include "sphdem/sph/params.hpp"
 #include "sphdem/sph/progress.hpp"
 #include "sphdem/sph/runner.hpp"
+#include "sphdem/sph/threads.hpp"
 #ifdef SPHDEM_COUPLER_MPI
 #include <mpi.h>
 
@@ -163,7 +164,7 @@ int run_main(int argc, char** argv) {
   const CLI::Validator positive([](std::string& v) { char* e = nullptr; const double x = std::strtod(v.c_str(), &e);
     return *e == 0 && x > 0 ? std::string() : "must be > 0, got " + v; }, "> 0");
   run_cmd->add_option("--end", end_time, "Override time.end [s]")->check(positive);
-  run_cmd->add_option("--threads,-j", threads, "OpenMP threads of the SPH side")->check(positive);
+  run_cmd->add_option("--threads,-j", threads, "OpenMP threads of the SPH side (default: OMP_NUM_THREADS, else chosen by timing the SPH steps)")->check(positive);
   run_cmd->add_flag("--quiet,-q", quiet, "Only errors");
   run_cmd->add_flag("--verbose,-v", verbose, "Also every snapshot and checkpoint written");
   auto* restart_opt = run_cmd->add_option("--restart", restart,
@@ -198,6 +199,7 @@ int run_main(int argc, char** argv) {
   // killing the program (as in `sph`).
   std::signal(SIGXFSZ, SIG_IGN);
   if (threads > 0) omp_set_num_threads(threads);
+  else if (!std::getenv("OMP_NUM_THREADS")) sph::set_adaptive_threads(true);  // measured (sph/threads.hpp)
 #ifdef SPHDEM_COUPLER_MPI
   const bool root = mpi_rank() == 0;
   std::shared_ptr<sph::mpi::MpiDistribution> dist;
@@ -454,5 +456,10 @@ int main(int argc, char** argv) {
   return code;
 }
 #else
-int main(int argc, char** argv) { return run_main(argc, argv); }
+int main(int argc, char** argv) {
+  // First: libgomp reads its spin count when loaded; without a short one the SPH threads would
+  // spin on the DEM child's core while it steps (sph/threads.hpp).
+  sph::wait_policy_reexec(argv);
+  return run_main(argc, argv);
+}
 #endif

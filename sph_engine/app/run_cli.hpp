@@ -43,7 +43,7 @@ inline CLI::App* add_run_command(CLI::App& app, RunArgs& a) {
   const CLI::Validator positive([](std::string& v) { char* e = nullptr; const double x = std::strtod(v.c_str(), &e);
     return *e == 0 && x > 0 ? std::string() : "must be > 0, got " + v; }, "> 0");
   run_cmd->add_option("--end", a.end_time, "Override time.end [s]")->check(positive);
-  run_cmd->add_option("--threads,-j", a.threads, "OpenMP threads (default: OMP_NUM_THREADS or all)")->check(positive);
+  run_cmd->add_option("--threads,-j", a.threads, "OpenMP threads (default: OMP_NUM_THREADS, else chosen from 1 to all cores by timing the steps, re-checked during the run)")->check(positive);
   run_cmd->add_flag("--quiet,-q", a.quiet, "Only errors");
   run_cmd->add_flag("--verbose,-v", a.verbose, "Also every snapshot and checkpoint written and neighbour-list statistics");
   a.restart_opt = run_cmd->add_option("--restart", a.restart,

@@ -17,10 +17,12 @@
 #include "sphdem/sph/progress.hpp"
 #include "sphdem/sph/runner.hpp"
 #include "sphdem/sph/simulation.hpp"
+#include "sphdem/sph/threads.hpp"
 
 using namespace sphdem::sph;
 
 int main(int argc, char** argv) {
+  wait_policy_reexec(argv);  // first: libgomp reads its spin count when loaded (threads.hpp)
   CLI::App app{"sph: weakly compressible SPH fluid engine of sphdem"};
   app.require_subcommand(1);
   app.footer(cli::kExitCodes);
@@ -40,6 +42,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (a.threads > 0) omp_set_num_threads(a.threads);
+  else if (!std::getenv("OMP_NUM_THREADS")) set_adaptive_threads(true);  // the count measured (threads.hpp)
   if (*run_cmd) cli::install_stop_handlers();  // before the set-up, which can take a while
   std::unique_ptr<Simulation> sim;
   RunOptions opt;

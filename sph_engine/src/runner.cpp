@@ -14,6 +14,7 @@
 #include "sphdem/sph/output.hpp"
 #include "sphdem/sph/progress.hpp"
 #include "sphdem/sph/scene.hpp"
+#include "sphdem/sph/threads.hpp"
 
 namespace sphdem::sph {
 
@@ -145,8 +146,11 @@ RunSummary run(Simulation& sim, const RunOptions& opt, std::ostream& log_stream)
     log << "sph: case '" << p.name << "' (" << p.source << "), " << p.dim << "D, "
         << sim.fluid_count() << " fluid + " << sim.wall_count() << " wall particles, kernel "
         << p.kernel << ", h = " << p.h << " m, c0 = " << p.c0 << " m/s, "
-        << (dist ? std::to_string(dist->size()) + " rank(s) x " : std::string()) << omp_get_max_threads()
-        << " thread(s)\n";
+        << (dist ? std::to_string(dist->size()) + " rank(s) x " : std::string())
+        << (adaptive_threads() && omp_get_max_threads() > 1
+                ? "up to " + std::to_string(omp_get_max_threads()) + " threads (chosen by measuring the first steps)"
+                : std::to_string(omp_get_max_threads()) + " thread(s)")
+        << "\n";
     if (dist) log << "sph: " << dist->describe() << "\n";
     if (restarting)
       log << "sph: restart from " << s.last_checkpoint << " (step " << sim.step_count() << ", t = " << sim.time()
@@ -358,6 +362,7 @@ RunSummary run(Simulation& sim, const RunOptions& opt, std::ostream& log_stream)
     log << "sph: " << st.list_builds << " neighbour-list builds (every " << std::setprecision(3)
           << static_cast<double>(s.steps) / std::max<long>(st.list_builds, 1) << " steps on average), "
           << st.pairs_per_step << " list entries per step\n" << std::defaultfloat;
+    if (adaptive_threads()) log << "sph: threads: " << sim.thread_report() << "\n";
     if (reflections > 0)
       log << "sph: note: " << reflections
           << " time(s) a fluid particle crossed a wall plane and was reflected back (docs/physics.md, \"Walls\")\n";

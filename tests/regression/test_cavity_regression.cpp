@@ -15,6 +15,7 @@
 #include "../validation/reference_csv.hpp"
 #include "sphdem/sph/case_file.hpp"
 #include "sphdem/sph/simulation.hpp"
+#include "sphdem/sph/threads.hpp"
 #include "sphdem_test/fixtures.hpp"
 
 using namespace sphdem::sph;
@@ -133,4 +134,36 @@ TEST(Regression, ResultsDoNotDependOnTheThreadCount3D) {
       ASSERT_EQ(fa.data[k], fb.data[k]) << fa.spec.name << " entry " << k;
   }
   omp_set_num_threads(2);
+}
+
+// The thread count chosen during the run (threads.hpp: start-up windows on 2 then 1 threads,
+// re-checks) changes nothing either: the same run as on 1 thread, bit for bit.
+TEST(Regression, ResultsDoNotDependOnAdaptiveThreads) {
+  auto make = [] {
+    auto cf = CaseFile::load(std::string(SPHDEM_SOURCE_DIR) + "/cases/cavity/cavity.toml",
+                             {"sph.spacing=5e-4"});
+    return make_simulation(Params::from_case(cf));
+  };
+  omp_set_num_threads(1);
+  auto a = make();
+  for (int s = 0; s < 300; ++s) a->step();
+  omp_set_num_threads(2);
+  set_adaptive_threads(true);
+  auto b = make();
+  for (int s = 0; s < 300; ++s) b->step();
+  set_adaptive_threads(false);
+  const std::string how = b->thread_report();
+  omp_set_num_threads(2);
+  EXPECT_NE(how.find("adaptive, 1-2 threads"), std::string::npos) << how;
+  // Both counts ran steps (the start-up windows).
+  EXPECT_EQ(how.find("steps on 2: 0 %"), std::string::npos) << how;
+  EXPECT_EQ(how.find(", 1: 0 %"), std::string::npos) << how;
+  const auto& pa = a->particles();
+  const auto& pb = b->particles();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (const char* f : {"position", "velocity", "density", "pressure"}) {
+    const auto& fa = pa.get(f);
+    const auto& fb = pb.get(f);
+    for (std::size_t k = 0; k < fa.data.size(); ++k) ASSERT_EQ(fa.data[k], fb.data[k]) << f << " entry " << k << "; " << how;
+  }
 }

@@ -48,3 +48,6 @@ set_tests_properties(sph_plot_tools PROPERTIES LABELS unit TIMEOUT 120)
 sphdem_add_pvpython_test(sph_xdmf_opens_in_paraview unit 120
   ${CMAKE_CURRENT_LIST_DIR}/open_in_paraview.py --reader all
   --run $<TARGET_FILE:sph> ${PROJECT_SOURCE_DIR}/cases/cavity/cavity.toml)
+# The thread-count chooser (threads.hpp) on made-up step times.
+sphdem_add_gtest(test_sph_threads LABEL unit
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_threads.cpp LIBS sphdem_sph)

@@ -18,6 +18,7 @@
 
 #include "coupled_checkpoint.hpp"
 #include "sphdem/coupling/coupled_solver.hpp"
+#include "sphdem/sph/threads.hpp"
 #include "sphdem/coupling/periodic_wrap.hpp"
 #include "sphdem/sph/distribution.hpp"
 #include "sphdem/sph/file_io.hpp"
@@ -377,7 +378,10 @@ CoupledRunSummary run_coupled(CoupledSolver& cs, const CoupledRunOptions& opt, s
     log << "coupler: case '" << p.name << "' (" << p.source << "), " << p.dim << "D, "
         << sim.fluid_count() << " fluid + " << sim.wall_count() << " wall particles, "
         << (cs.has_beads() ? std::to_string(cs.peer()->n_beads()) : std::string("no")) << " beads, "
-        << omp_get_max_threads() << " SPH thread(s), end time " << t_end << " s"
+        << (sph::adaptive_threads() && omp_get_max_threads() > 1
+                ? "up to " + std::to_string(omp_get_max_threads()) + " SPH threads (chosen by timing the SPH steps)"
+                : std::to_string(omp_get_max_threads()) + " SPH thread(s)")
+        << ", end time " << t_end << " s"
         << (opt.write_output ? ", output to " + s.out_dir : std::string(", no output")) << std::endl;
     if (rs)
       log << "coupler: restart from " << rs->ck.manifest << " (interval " << cs.intervals() << ", t = " << cs.time()
@@ -569,6 +573,7 @@ CoupledRunSummary run_coupled(CoupledSolver& cs, const CoupledRunOptions& opt, s
       log << "coupler: " << s.checkpoints << " checkpoint(s), last " << s.last_checkpoint << " ("
           << std::setprecision(3) << s.checkpoint_bytes / 1e6 << " MB; " << s.checkpoint_seconds
           << " s writing in all, DEM side included)\n" << std::defaultfloat << std::setprecision(4);
+    if (sph::adaptive_threads()) log << "coupler: SPH threads: " << sim.thread_report() << "\n";
     if (cs.has_beads()) {
       const double iv = std::max(cs.total_interval_wall(), 1e-12);
       log << "coupler: worst relative impulse mismatch fluid vs beads per interval: "

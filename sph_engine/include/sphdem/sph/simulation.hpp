@@ -90,6 +90,8 @@ class Simulation {
   virtual double time() const = 0;
   virtual long step_count() const = 0;
   virtual const RunStats& stats() const = 0;
+  // The thread count of the steps and how it was chosen (threads.hpp), one line for the log.
+  virtual std::string thread_report() const { return {}; }
   virtual double kinetic_energy() const = 0;  // J (per unit depth in 2D)
   virtual std::array<double, 3> momentum() const = 0;  // kg m/s of the fluid
 

@@ -35,6 +35,7 @@
 #include "sphdem/sph/kernels.hpp"
 #include "sphdem/sph/neighbours.hpp"
 #include "sphdem/sph/simulation.hpp"
+#include "sphdem/sph/threads.hpp"
 
 namespace sphdem::sph {
 
@@ -109,6 +110,7 @@ class Solver final : public Simulation {
   double time() const override { return t_; }
   long step_count() const override { return step_; }
   const RunStats& stats() const override { return stats_; }
+  std::string thread_report() const override { return threads_.describe(); }
 
   double stable_dt() const override {
     double dt = p_.cfl * p_.h / (p_.c0 + vmax_);
@@ -119,6 +121,8 @@ class Solver final : public Simulation {
   }
 
   double step(double dt_cap) override {
+    // The thread count of this step (threads.hpp: fixed, or chosen from the steps' wall times).
+    if (threads_.adaptive() && omp_get_max_threads() != threads_.begin()) omp_set_num_threads(threads_.begin());
     const auto t0 = clock::now();
     double dt = stable_dt();
     if (dt_cap > 0) dt = std::min(dt, dt_cap);
@@ -203,6 +207,7 @@ class Solver final : public Simulation {
     stats_.density_seconds += secs(t1, t2);
     stats_.force_seconds += secs(t2, t3);
     stats_.wall_seconds += secs(t0, t3);
+    threads_.end(secs(t0, t3));
     stats_.pairs_per_step += (static_cast<double>(cells_.pair_count()) - stats_.pairs_per_step) / step_;
     return dt;
   }
@@ -1530,6 +1535,7 @@ class Solver final : public Simulation {
   CellList<D> cells_;
   double rc_ = 0;
   std::size_t n_fluid_ = 0;
+  ThreadTuner threads_{ThreadTuner::from_environment()};
   double t_ = 0, vmax_ = 0, amax_ = 0;
   long step_ = 0;
   bool periodic_ = false;
