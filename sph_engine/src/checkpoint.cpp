@@ -265,22 +265,37 @@ struct Layout {
   std::vector<long> piece_rows, piece_bytes;  // Manifest
 };
 
+// The run statistics in /solver, one list for writing and reading. `since_format_1`: added
+// after format 1 was first written, so optional when read (timing diagnostics only).
+struct StatDouble {
+  const char* name;
+  double RunStats::*field;
+  bool since_format_1;
+};
+constexpr StatDouble kStatDoubles[] = {
+    {"stats_time", &RunStats::time, false},
+    {"stats_wall_seconds", &RunStats::wall_seconds, false},
+    {"stats_neighbour_seconds", &RunStats::neighbour_seconds, false},
+    {"stats_integrate_seconds", &RunStats::integrate_seconds, true},
+    {"stats_kernel_seconds", &RunStats::kernel_seconds, true},
+    {"stats_density_seconds", &RunStats::density_seconds, false},
+    {"stats_force_seconds", &RunStats::force_seconds, false},
+    {"stats_pairs_per_step", &RunStats::pairs_per_step, false}};
+struct StatLong {
+  const char* name;
+  long RunStats::*field;
+};
+constexpr StatLong kStatLongs[] = {{"stats_steps", &RunStats::steps},
+                                   {"stats_list_builds", &RunStats::list_builds},
+                                   {"stats_wall_reflections", &RunStats::wall_reflections}};
+
 void write_solver_attrs(hid_t g, const SolverState& s) {
   attr_double(g, "time", s.time);
   attr_long(g, "step", s.step);
   attr_double(g, "vmax", s.vmax);
   attr_double(g, "amax", s.amax);
-  attr_long(g, "stats_steps", s.stats.steps);
-  attr_double(g, "stats_time", s.stats.time);
-  attr_double(g, "stats_wall_seconds", s.stats.wall_seconds);
-  attr_double(g, "stats_neighbour_seconds", s.stats.neighbour_seconds);
-  attr_double(g, "stats_integrate_seconds", s.stats.integrate_seconds);
-  attr_double(g, "stats_kernel_seconds", s.stats.kernel_seconds);
-  attr_double(g, "stats_density_seconds", s.stats.density_seconds);
-  attr_double(g, "stats_force_seconds", s.stats.force_seconds);
-  attr_double(g, "stats_pairs_per_step", s.stats.pairs_per_step);
-  attr_long(g, "stats_list_builds", s.stats.list_builds);
-  attr_long(g, "stats_wall_reflections", s.stats.wall_reflections);
+  for (const auto& a : kStatLongs) attr_long(g, a.name, s.stats.*a.field);
+  for (const auto& a : kStatDoubles) attr_double(g, a.name, s.stats.*a.field);
 }
 
 void write_run_group(hid_t f, Writer& w, const RunnerState& r) {
@@ -502,18 +517,9 @@ SolverState read_solver_attrs(hid_t f, const std::string& path) {
   s.step = attr_l(sg, "step", sw);
   s.vmax = attr_d(sg, "vmax", sw);
   s.amax = attr_d(sg, "amax", sw);
-  s.stats.steps = attr_l(sg, "stats_steps", sw);
-  s.stats.time = attr_d(sg, "stats_time", sw);
-  s.stats.wall_seconds = attr_d(sg, "stats_wall_seconds", sw);
-  s.stats.neighbour_seconds = attr_d(sg, "stats_neighbour_seconds", sw);
-  // Timing diagnostics added after format 1 was first written: optional.
-  if (H5Aexists(sg, "stats_integrate_seconds") > 0) s.stats.integrate_seconds = attr_d(sg, "stats_integrate_seconds", sw);
-  if (H5Aexists(sg, "stats_kernel_seconds") > 0) s.stats.kernel_seconds = attr_d(sg, "stats_kernel_seconds", sw);
-  s.stats.density_seconds = attr_d(sg, "stats_density_seconds", sw);
-  s.stats.force_seconds = attr_d(sg, "stats_force_seconds", sw);
-  s.stats.pairs_per_step = attr_d(sg, "stats_pairs_per_step", sw);
-  s.stats.list_builds = attr_l(sg, "stats_list_builds", sw);
-  s.stats.wall_reflections = attr_l(sg, "stats_wall_reflections", sw);
+  for (const auto& a : kStatLongs) s.stats.*a.field = attr_l(sg, a.name, sw);
+  for (const auto& a : kStatDoubles)
+    if (!a.since_format_1 || H5Aexists(sg, a.name) > 0) s.stats.*a.field = attr_d(sg, a.name, sw);
   return s;
 }
 

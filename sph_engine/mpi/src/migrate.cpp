@@ -179,12 +179,25 @@ void unpack_by_id(ParticleSet& ps, const std::vector<double>& rbuf, std::size_t 
 
 }  // namespace
 
-MigrateCounts migrate(ParticleSet& ps, const Decomposition& dec, MPI_Comm comm, const std::string& position_field) {
-  const std::size_t rec = checked_record(ps, dec, comm, position_field);
-  const int me = comm_rank(comm);
-  const std::size_t n = ps.size();
+namespace {
+// What both migrations start from: the record size, this rank, the particle count, each
+// particle's owner and the count per owner.
+struct Owners {
+  std::size_t rec;
+  int me;
+  std::size_t n;
   std::vector<long long> per;
-  const std::vector<int> dest = owners(ps, dec, comm, position_field, per);
+  std::vector<int> dest;
+};
+Owners find_owners(ParticleSet& ps, const Decomposition& dec, MPI_Comm comm, const std::string& position_field) {
+  Owners o{checked_record(ps, dec, comm, position_field), comm_rank(comm), ps.size(), {}, {}};
+  o.dest = owners(ps, dec, comm, position_field, o.per);
+  return o;
+}
+}  // namespace
+
+MigrateCounts migrate(ParticleSet& ps, const Decomposition& dec, MPI_Comm comm, const std::string& position_field) {
+  auto [rec, me, n, per, dest] = find_owners(ps, dec, comm, position_field);
   const Layout L = exchange_counts(per, rec, comm);
   const std::vector<double> rbuf = send_records(ps, dest, L, rec, -1, comm);
   const std::size_t m = rec ? rbuf.size() / rec : 0;
@@ -200,11 +213,7 @@ MigrateCounts migrate(ParticleSet& ps, const Decomposition& dec, MPI_Comm comm, 
 }
 
 MigrateCounts migrate_movers(ParticleSet& ps, const Decomposition& dec, MPI_Comm comm, const std::string& position_field) {
-  const std::size_t rec = checked_record(ps, dec, comm, position_field);
-  const int me = comm_rank(comm);
-  const std::size_t n = ps.size();
-  std::vector<long long> per;
-  const std::vector<int> dest = owners(ps, dec, comm, position_field, per);
+  auto [rec, me, n, per, dest] = find_owners(ps, dec, comm, position_field);
   const std::size_t kept = static_cast<std::size_t>(per[me]);
   per[me] = 0;  // stayers are not sent
   const Layout L = exchange_counts(per, rec, comm);

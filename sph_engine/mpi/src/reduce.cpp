@@ -15,35 +15,28 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 double nan_min(double a, double b) { return (std::isnan(a) || std::isnan(b)) ? kNaN : (b < a ? b : a); }
 double nan_max(double a, double b) { return (std::isnan(a) || std::isnan(b)) ? kNaN : (b > a ? b : a); }
 
-void op_min(void* in, void* inout, int* len, MPI_Datatype*) {
+template <double (*Op)(double, double)>
+void elementwise(void* in, void* inout, int* len, MPI_Datatype*) {
   auto* a = static_cast<const double*>(in);
   auto* b = static_cast<double*>(inout);
-  for (int i = 0; i < *len; ++i) b[i] = nan_min(a[i], b[i]);
+  for (int i = 0; i < *len; ++i) b[i] = Op(a[i], b[i]);
 }
-void op_max(void* in, void* inout, int* len, MPI_Datatype*) {
-  auto* a = static_cast<const double*>(in);
-  auto* b = static_cast<double*>(inout);
-  for (int i = 0; i < *len; ++i) b[i] = nan_max(a[i], b[i]);
-}
+void op_min(void* in, void* inout, int* len, MPI_Datatype* t) { elementwise<&nan_min>(in, inout, len, t); }
+void op_max(void* in, void* inout, int* len, MPI_Datatype* t) { elementwise<&nan_max>(in, inout, len, t); }
 
 // MPI_MIN/MAX leave NaN to the implementation; these propagate it. Created once, after
 // MPI_Init (first use), left to MPI_Finalize.
-MPI_Op min_op() {
+template <MPI_User_function* F>
+MPI_Op user_op() {
   static MPI_Op op = [] {
     MPI_Op o;
-    check(MPI_Op_create(&op_min, 1, &o), "MPI_Op_create");
+    check(MPI_Op_create(F, 1, &o), "MPI_Op_create");
     return o;
   }();
   return op;
 }
-MPI_Op max_op() {
-  static MPI_Op op = [] {
-    MPI_Op o;
-    check(MPI_Op_create(&op_max, 1, &o), "MPI_Op_create");
-    return o;
-  }();
-  return op;
-}
+MPI_Op min_op() { return user_op<&op_min>(); }
+MPI_Op max_op() { return user_op<&op_max>(); }
 
 }  // namespace
 
