@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "sphdem/coupling/coupled_solver.hpp"
+#include "sphdem/coupling/dem_process_peer.hpp"
 #include "sphdem/sph/params.hpp"
 
 using namespace sphdem;

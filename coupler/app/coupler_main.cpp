@@ -54,12 +54,6 @@ std::string vec3(const std::array<double, 3>& g) {
   return s.str();
 }
 
-std::string vec3_exact(const std::array<double, 3>& g) {  // round-trips every double
-  std::ostringstream s;
-  s << std::setprecision(17) << g[0] << ' ' << g[1] << ' ' << g[2];
-  return s.str();
-}
-
 volatile std::sig_atomic_t g_stop = 0;
 
 // SIGINT/SIGTERM: the run finishes its coupling interval, checkpoints both sides, shuts YADE down
@@ -112,34 +106,6 @@ int mpi_size() {
 // Ranks other than 0 keep their messages here: shown only when that rank fails alone.
 std::ostringstream g_rank_err;
 #endif
-
-std::unique_ptr<coupling::DemProcessPeer> start_dem(const std::string& script, const std::string& case_path,
-                                                    const std::string& out_dir, double dt_couple,
-                                                    const coupling::CouplingParams& cp, const sph::Params& p,
-                                                    const std::string& restore_prefix) {
-  transport::DemProcessOptions o;
-  o.script = script;
-  o.output_dir = out_dir;
-  o.dt_couple_s = dt_couple;
-  o.n_sub = 0;  // from the DEM critical step reported at the handshake
-  o.dt_safety = cp.dem_dt_safety;
-  o.dem_threads = cp.dem_threads;
-  o.step_timeout_s = cp.dem_step_timeout;
-  o.handshake_timeout_s = cp.dem_start_timeout;
-  // The DEM script applies gravity to the beads itself; it reads the case's value from here so
-  // both sides agree (docs/writing-a-yade-script.md).
-  o.env["SPHDEM_GRAVITY"] = vec3(cp.bead_gravity);
-  o.env["SPHDEM_CASE"] = fs::absolute(case_path).string();
-  // The fluid box, so that the bridge can check a periodic YADE cell (O.periodic) against it.
-  std::ostringstream per;
-  for (int d = 0; d < 3; ++d) per << (d ? " " : "") << (d < p.dim && p.periodic[d] ? 1 : 0);
-  o.env["SPHDEM_DOMAIN_LO"] = vec3_exact(p.lo);
-  o.env["SPHDEM_DOMAIN_HI"] = vec3_exact(p.hi);
-  o.env["SPHDEM_PERIODIC"] = per.str();
-  // A restart: the bridge loads the saved DEM state in bridge.run() instead of the script's scene.
-  if (!restore_prefix.empty()) o.env["SPHDEM_RESTORE"] = fs::absolute(restore_prefix).string();
-  return std::make_unique<coupling::DemProcessPeer>(std::move(o));
-}
 
 }  // namespace
 
@@ -279,13 +245,16 @@ int run_main(int argc, char** argv) {
     // Rank 0 starts and drives the DEM side; every rank gets the beads (collective).
     if (!script.empty()) {
       auto g = std::make_unique<coupling::mpi::GatheredDemPeer>(
-          [&]() -> std::unique_ptr<coupling::DemPeer> { return start_dem(script, case_path, out_dir, dt_couple, cp, p, ""); },
+          [&]() -> std::unique_ptr<coupling::DemPeer> {
+            return coupling::start_dem_process({script, case_path, out_dir, "", dt_couple}, cp, p);
+          },
           MPI_COMM_WORLD);
       if (g->present()) peer = std::move(g);
     }
     ro.gather_particles = [&] { return coupling::mpi::gather_owned(*sim, MPI_COMM_WORLD); };
 #else
-    if (!script.empty()) peer = start_dem(script, case_path, out_dir, dt_couple, cp, p, rs ? rs->ck.dem_prefix : "");
+    if (!script.empty())
+      peer = coupling::start_dem_process({script, case_path, out_dir, rs ? rs->ck.dem_prefix : "", dt_couple}, cp, p);
 #endif
     std::ostringstream scheme_log;
     coupling::CoupledSolver cs(*sim, peer.get(), cp, *check_cmd || !quiet ? std::cout : scheme_log,
@@ -379,9 +348,8 @@ int run_main(int argc, char** argv) {
   } catch (const sph::OutputFolderError& e) {
     std::cerr << "sphdem-coupler: error: " << e.what() << "\n";
     return 1;
-  } catch (const transport::DemProcessError& e) {
-    std::cerr << "sphdem-coupler: error: DEM side failed (" << transport::to_string(e.cause())
-              << "): " << e.what() << "\n";
+  } catch (const coupling::DemSideError& e) {
+    std::cerr << "sphdem-coupler: error: DEM side failed (" << e.cause() << "): " << e.what() << "\n";
     if (!e.log_tail().empty() && std::string(e.what()).find(e.log_tail()) == std::string::npos)
       std::cerr << "--- last lines of " << out_dir << "/dem_bridge.log ---\n" << e.log_tail() << "\n";
     return 3;

@@ -13,7 +13,9 @@ target_compile_features(sphdem_coupling_physics INTERFACE cxx_std_20)
 # CoupledSolver = paper eqs. 8-13 per coupling interval, coupled run loop, bead output).
 add_library(sphdem_coupling
   src/dem_peer.cpp
+  src/dem_process_peer.cpp
   src/coupled_solver.cpp
+  src/coupling_scheme.cpp
   src/coupling_params.cpp
   src/undisturbed_velocity.cpp
   src/coupled_run.cpp

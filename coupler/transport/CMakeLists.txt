@@ -9,6 +9,7 @@ add_library(sphdem_transport
   src/shared_segment.cpp
   src/zmq_channel.cpp
   src/fake_channel.cpp
+  src/child_process.cpp
   src/dem_process.cpp)
 sphdem_library(sphdem_transport transport)
 target_link_libraries(sphdem_transport PUBLIC sphdem_protocol PRIVATE cppzmq)

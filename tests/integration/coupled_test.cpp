@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "sphdem/coupling/coupled_solver.hpp"
+#include "sphdem/coupling/dem_process_peer.hpp"
 #include "sphdem/sph/params.hpp"
 #include "../validation/reference_csv.hpp"
 

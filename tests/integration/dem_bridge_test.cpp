@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <numbers>
 
+#include "sphdem/coupling/dem_substeps.hpp"
 #include "sphdem/transport/dem_process.hpp"
 #include "../validation/reference_csv.hpp"
 
@@ -273,7 +274,7 @@ TEST_P(ExampleRestitution, HeadOnCollisionGivesEn09) {
   o.script = fs::path(SPHDEM_SOURCE_DIR) / "dem_bridge/examples" / GetParam();
   o.output_dir = fs::temp_directory_path() / ("sphdem-test-example-" + std::string(GetParam()));
   o.dt_couple_s = 1e-4;
-  o.n_sub = 0;  // from the script's critical step
+  o.substeps = sphdem::coupling::DemSubStepPolicy{};  // from the script's critical step
   DemProcess dem(o);
   ASSERT_EQ(dem.n_beads(), 2u);
   auto rel_vx = [&] { return dem.velocity_m_s()[3] - dem.velocity_m_s()[0]; };
@@ -322,7 +323,7 @@ TEST_P(ViscoelasticHertzRestitution, MatchesReference) {
   o.script_args = {std::to_string(s)};
   o.output_dir = fs::temp_directory_path() / ("sphdem-test-vehertz-" + std::to_string(s));
   o.dt_couple_s = 1e-4;
-  o.n_sub = 0;  // from the script's dt_crit (contact time / 400)
+  o.substeps = sphdem::coupling::DemSubStepPolicy{};  // from the script's dt_crit (contact time / 400)
   DemProcess dem(o);
   ASSERT_EQ(dem.n_beads(), 2u);
   auto rel_vx = [&] { return dem.velocity_m_s()[3] - dem.velocity_m_s()[0]; };
@@ -359,7 +360,7 @@ TEST_P(CavityContactLaw, HeadOnRestitutionFollowsTheScriptsLaw) {
   o.env = {{"SPHDEM_BEADS_NX", "2"}, {"SPHDEM_BEADS_NY", "1"}, {"SPHDEM_BEADS_PITCH", "0.6e-3"},
            {"SPHDEM_BEADS_HEAD_ON", "0.01"}};
   o.dt_couple_s = 1e-4;
-  o.n_sub = 0;
+  o.substeps = sphdem::coupling::DemSubStepPolicy{};
   DemProcess dem(o);
   ASSERT_EQ(dem.n_beads(), 2u);
   const double d = 2 * dem.beads()[0].radius_m;

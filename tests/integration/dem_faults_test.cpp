@@ -352,7 +352,7 @@ TEST_P(Faults, YadeHangsInAStep) {
   const auto o = options("hang", "hang_in_step", mode());
   const auto r = run_to_failure(o);
   EXPECT_TRUE(has(r.what, "no STATE from the DEM side within")) << r.what;
-  EXPECT_TRUE(has(r.what, "the DEM script hangs (step_timeout_s, case key coupling.dem_step_timeout)")) << r.what;
+  EXPECT_TRUE(has(r.what, "the DEM script hangs (step_timeout_s)")) << r.what;
   expect_clean_failure(r, Cause::step_timeout, label("YADE hangs in a step"));
 }
 

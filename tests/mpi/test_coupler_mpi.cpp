@@ -230,9 +230,9 @@ class FailingPeer final : public coupling::DemPeer {
   std::span<double> force() override { return inner_.force(); }
   void step(double t) override {
     if (steps_++ == fail_at_)
-      throw transport::DemProcessError(transport::DemProcessError::Cause::child_killed,
-                                       "the DEM child was killed by signal 9 (SIGKILL) during a coupling interval",
-                                       4242, "/nonexistent", "last log line");
+      throw coupling::DemSideError("child_killed",
+                                   "the DEM child was killed by signal 9 (SIGKILL) during a coupling interval",
+                                   "last log line");
     inner_.step(t);
   }
   std::span<const double> position() const override { return inner_.position(); }
@@ -246,7 +246,7 @@ class FailingPeer final : public coupling::DemPeer {
 };
 }  // namespace
 
-// The DEM side dies in interval 3 on rank 0: every rank throws DemProcessError with its cause,
+// The DEM side dies in interval 3 on rank 0: every rank throws DemSideError with its cause,
 // message and log tail in that interval (none waits in a collective: the test would time out).
 TEST(CouplerMpi, DemFailureOnRankZeroStopsEveryRank) {
   const Case c = load(kPeriodicBox, kPeriodicBoxSets);
@@ -263,12 +263,11 @@ TEST(CouplerMpi, DemFailureOnRankZeroStopsEveryRank) {
   bool caught = false;
   try {
     for (; done < 10; ++done) cs.advance();
-  } catch (const transport::DemProcessError& e) {
+  } catch (const coupling::DemSideError& e) {
     caught = true;
-    EXPECT_EQ(e.cause(), transport::DemProcessError::Cause::child_killed);
+    EXPECT_EQ(e.cause(), "child_killed");
     EXPECT_EQ(std::string(e.what()), "the DEM child was killed by signal 9 (SIGKILL) during a coupling interval");
     EXPECT_EQ(e.log_tail(), "last log line");
-    EXPECT_EQ(e.child_pid(), 4242);
   }
   EXPECT_TRUE(caught);
   EXPECT_EQ(done, 3);

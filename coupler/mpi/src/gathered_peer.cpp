@@ -85,13 +85,11 @@ Blob encode_current_exception() {
   Blob e;
   try {
     throw;
-  } catch (const transport::DemProcessError& x) {
+  } catch (const DemSideError& x) {
     e.put<std::int32_t>(kDem);
-    e.put<std::int32_t>(static_cast<std::int32_t>(x.cause()));
-    e.put<std::int32_t>(x.child_pid());
+    e.put_str(x.cause());
     e.put_str(x.what());
     e.put_str(x.log_tail());
-    e.put_str(x.private_dir().string());
     return e;
   } catch (const sph::CaseError& x) {
     e.put<std::int32_t>(kCase);
@@ -121,10 +119,8 @@ Blob encode_current_exception() {
 [[noreturn]] void throw_decoded(Blob& e) {
   const auto k = e.get<std::int32_t>();
   if (k == kDem) {
-    const auto cause = static_cast<transport::DemProcessError::Cause>(e.get<std::int32_t>());
-    const int pid = e.get<std::int32_t>();
-    const std::string what = e.get_str(), tail = e.get_str(), dir = e.get_str();
-    throw transport::DemProcessError(cause, what, pid, dir, tail);
+    const std::string cause = e.get_str(), what = e.get_str(), tail = e.get_str();
+    throw DemSideError(cause, what, tail);
   }
   const std::string what = e.get_str();
   switch (k) {

@@ -54,7 +54,8 @@ double CoupledSolver::choose_dt_couple(const sph::Simulation& sim, const Couplin
 
 CoupledSolver::CoupledSolver(sph::Simulation& sim, DemPeer* peer, CouplingParams cp,
                              std::ostream& log, bool quiet)
-    : sim_(sim), peer_(peer), cp_(std::move(cp)), log_(log), quiet_(quiet), dim_(sim.dimension()) {
+    : sim_(sim), peer_(peer), cp_(std::move(cp)), log_(log), quiet_(quiet), dim_(sim.dimension()),
+      scheme_(std::make_unique<SequentialScheme>()) {
   const auto& p = sim_.params();
   W_ = make_kernel(p.kernel, dim_, p.h, rc_);
   mu_ = p.rho0 * p.nu;
@@ -361,69 +362,93 @@ void CoupledSolver::compute_bead_forces() {
   rep_.min_eps = mineps;
 }
 
-const IntervalReport& CoupledSolver::advance() {
+// --- the parts of one interval, in the order SequentialScheme calls them -----------------------
+// (a)-(c) fluid force on the beads at the state known at the start of the interval, handed to
+// the DEM side (zero before the DEM side has reported states).
+void CoupledSolver::send_forces() {
   const auto t0 = clk::now();
-  rep_ = IntervalReport{};
-  const double t_start = t_;
-  double sph_scatter_scale = 0;
-  if (peer_) {
-    const std::size_t n = peer_->n_beads();
-    // (a)-(c) fluid force on the beads at the state known at the start of the interval.
-    if (have_state_) compute_bead_forces();
-    else std::fill(f_.begin(), f_.end(), 0.0);
-    x_force_ = x_;
-    auto out = peer_->force();
-    std::copy(f_.begin(), f_.end(), out.begin());
-    rep_.scheme_wall_s = secs_since(t0);
-    // (d) DEM interval.
-    peer_->step(t_start);
-    rep_.exchange_wall_s = peer_->last_exchange_wall_s();
-    rep_.bridge_wall_s = peer_->last_bridge_wall_s();
-    rep_.dem_step_wall_s = peer_->last_dem_step_wall_s();
-    const auto t1 = clk::now();
-    const auto imp = peer_->impulse();
-    std::vector<double> reaction(3 * n, 0.0);
-    double imp_abs = 0;
-    const double scale = 1.0 / (dt_couple_ * slab_);
-    for (std::size_t b = 0; b < n; ++b) {
-      double a2 = 0;
-      for (int k = 0; k < 3; ++k) {
-        rep_.bead_impulse[k] += imp[3 * b + k];
-        a2 += imp[3 * b + k] * imp[3 * b + k];
-        reaction[3 * b + k] = -imp[3 * b + k] * scale;
-      }
-      imp_abs += std::sqrt(a2);
+  if (have_state_) compute_bead_forces();
+  else std::fill(f_.begin(), f_.end(), 0.0);
+  x_force_ = x_;
+  auto out = peer_->force();
+  std::copy(f_.begin(), f_.end(), out.begin());
+  rep_.scheme_wall_s += secs_since(t0);
+}
+
+// (d) the DEM interval, forces held constant.
+void CoupledSolver::dem_step() {
+  peer_->step(t_);
+  record_dem_walls();
+}
+
+void CoupledSolver::record_dem_walls() {
+  rep_.exchange_wall_s = peer_->last_exchange_wall_s();
+  rep_.bridge_wall_s = peer_->last_bridge_wall_s();
+  rep_.dem_step_wall_s = peer_->last_dem_step_wall_s();
+}
+
+// The fluid's reaction over the interval: -impulse / dt_couple per bead (per unit depth in 2D).
+void CoupledSolver::set_reaction(std::span<const double> imp) {
+  const auto t1 = clk::now();
+  const std::size_t n = peer_->n_beads();
+  reaction_.assign(3 * n, 0.0);
+  imp_abs_ = 0;
+  const double scale = 1.0 / (dt_couple_ * slab_);
+  for (std::size_t b = 0; b < n; ++b) {
+    double a2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      rep_.bead_impulse[k] += imp[3 * b + k];
+      a2 += imp[3 * b + k] * imp[3 * b + k];
+      reaction_[3 * b + k] = -imp[3 * b + k] * scale;
     }
-    std::copy(peer_->position().begin(), peer_->position().end(), x_.begin());
-    std::copy(peer_->velocity().begin(), peer_->velocity().end(), v_.begin());
-    if (!have_state_) {
-      // The first positions arrive only now (after interval 0): a bead outside the fluid domain
-      // along a non-periodic axis is a mistake of the DEM script, reported as bad input.
-      const auto& p = sim_.params();
-      for (std::size_t b = 0; b < n; ++b)
-        for (int d = 0; d < dim_; ++d)
-          if (!p.periodic[d] && !(x_[3 * b + d] >= p.lo[d] && x_[3 * b + d] <= p.hi[d])) {
-            std::ostringstream m;
-            m << p.source << ": bead " << peer_->beads()[b].id << " of the DEM side (" << peer_->description()
-              << ") is at x[" << d << "] = " << x_[3 * b + d] << " m after the first interval, outside the domain ["
-              << p.lo[d] << ", " << p.hi[d] << "] m along axis " << d << " (the beads must start inside)";
-            throw sph::CaseError(m.str());
-          }
-    }
-    have_state_ = true;
-    // (e)-(f) reaction and fluid fraction.
-    sim_.clear_external_forces();
+    imp_abs_ += std::sqrt(a2);
+  }
+  rep_.scheme_wall_s += secs_since(t1);
+}
+
+// The bead states the DEM side reported at the end of the interval.
+void CoupledSolver::take_bead_states() {
+  const std::size_t n = peer_->n_beads();
+  std::copy(peer_->position().begin(), peer_->position().end(), x_.begin());
+  std::copy(peer_->velocity().begin(), peer_->velocity().end(), v_.begin());
+  if (!have_state_) {
+    // The first positions arrive only now (after interval 0): a bead outside the fluid domain
+    // along a non-periodic axis is a mistake of the DEM script, reported as bad input.
+    const auto& p = sim_.params();
+    for (std::size_t b = 0; b < n; ++b)
+      for (int d = 0; d < dim_; ++d)
+        if (!p.periodic[d] && !(x_[3 * b + d] >= p.lo[d] && x_[3 * b + d] <= p.hi[d])) {
+          std::ostringstream m;
+          m << p.source << ": bead " << peer_->beads()[b].id << " of the DEM side (" << peer_->description()
+            << ") is at x[" << d << "] = " << x_[3 * b + d] << " m after the first interval, outside the domain ["
+            << p.lo[d] << ", " << p.hi[d] << "] m along axis " << d << " (the beads must start inside)";
+          throw sph::CaseError(m.str());
+        }
+  }
+  have_state_ = true;
+}
+
+// (e)-(f) reaction (at the positions where the force was computed) and fluid fraction (at the
+// bead positions known now) on the fluid.
+void CoupledSolver::couple_fluid() {
+  const auto t1 = clk::now();
+  const std::size_t n = peer_->n_beads();
+  sim_.clear_external_forces();
+  if (have_state_) {
     build_bead_grid();
     if (cp_.fluid_fraction) update_fluid_fraction();
-    if (imp_abs > 0) rep_.lost_points = sim_.scatter_forces(x_force_.data(), reaction.data(), n);
-    if (self_) advance_self_model(reaction);
-    sph_scatter_scale = imp_abs;
-    rep_.scheme_wall_s += secs_since(t1);
   }
-  // SPH sub-steps: equal steps filling dt_couple; more of them if the stable step dropped.
+  if (imp_abs_ > 0) rep_.lost_points = sim_.scatter_forces(x_force_.data(), reaction_.data(), n);
+  if (self_) advance_self_model(reaction_);
+  rep_.scheme_wall_s += secs_since(t1);
+}
+
+// SPH sub-steps: equal steps filling dt_couple; more of them if the stable step dropped.
+void CoupledSolver::step_fluid() {
   const auto ts = clk::now();
-  const auto Fext = sim_.external_force_total();
-  double remaining = dt_couple_, tsum = 0;
+  fext_ = sim_.external_force_total();
+  double remaining = dt_couple_;
+  tsum_ = 0;
   int left = n_sph_nominal_;
   while (left > 0) {
     double dtk = remaining / left;
@@ -434,7 +459,7 @@ const IntervalReport& CoupledSolver::advance() {
       rep_.substeps_increased = true;
     }
     const double got = sim_.step(left == 1 ? remaining : dtk);
-    tsum += got;
+    tsum_ += got;
     remaining -= got;
     --left;
     ++rep_.sph_steps;
@@ -442,26 +467,35 @@ const IntervalReport& CoupledSolver::advance() {
   }
   if (rep_.substeps_increased) ++substep_increases_;
   rep_.sph_wall_s = secs_since(ts);
-  if (peer_) {
-    double num = 0;
-    for (int k = 0; k < 3; ++k) {
-      rep_.fluid_impulse[k] = Fext[k] * tsum * slab_;
-      const double e = rep_.fluid_impulse[k] + rep_.bead_impulse[k];
-      num += e * e;
-    }
-    rep_.mismatch = sph_scatter_scale > 0 ? std::sqrt(num) / sph_scatter_scale : 0.0;
-    worst_mismatch_ = std::max(worst_mismatch_, rep_.mismatch);
-    if (rep_.lost_points > 0 && !quiet_)
-      log_ << "coupler: warning: t = " << t_start << " s: " << rep_.lost_points
-           << " bead force(s) found no fluid particle to act on\n";
-    if (cp_.check_impulse && rep_.mismatch > cp_.impulse_tolerance) {
-      std::ostringstream m;
-      m << "coupler: momentum balance broken in interval " << intervals_ << " (t = " << t_start
-        << " s): |I_fluid + I_beads| / sum|I_bead| = " << rep_.mismatch << " > "
-        << cp_.impulse_tolerance << " (" << rep_.lost_points << " bead(s) outside the fluid)";
-      throw std::runtime_error(m.str());
-    }
+}
+
+// The fluid's impulse over the interval against the beads': |I_f + I_b| / sum_b |I_b|.
+void CoupledSolver::check_momentum() {
+  double num = 0;
+  for (int k = 0; k < 3; ++k) {
+    rep_.fluid_impulse[k] = fext_[k] * tsum_ * slab_;
+    const double e = rep_.fluid_impulse[k] + rep_.bead_impulse[k];
+    num += e * e;
   }
+  rep_.mismatch = imp_abs_ > 0 ? std::sqrt(num) / imp_abs_ : 0.0;
+  worst_mismatch_ = std::max(worst_mismatch_, rep_.mismatch);
+  if (rep_.lost_points > 0 && !quiet_)
+    log_ << "coupler: warning: t = " << t_ << " s: " << rep_.lost_points
+         << " bead force(s) found no fluid particle to act on\n";
+  if (cp_.check_impulse && rep_.mismatch > cp_.impulse_tolerance) {
+    std::ostringstream m;
+    m << "coupler: momentum balance broken in interval " << intervals_ << " (t = " << t_
+      << " s): |I_fluid + I_beads| / sum|I_bead| = " << rep_.mismatch << " > "
+      << cp_.impulse_tolerance << " (" << rep_.lost_points << " bead(s) outside the fluid)";
+    throw std::runtime_error(m.str());
+  }
+}
+
+const IntervalReport& CoupledSolver::advance() {
+  const auto t0 = clk::now();
+  rep_ = IntervalReport{};
+  imp_abs_ = 0;
+  scheme_->advance(*this);
   ++intervals_;
   t_ = intervals_ * dt_couple_;
   rep_.t_end = t_;

@@ -97,15 +97,4 @@ void FakeDemPeer::step(double) {
   }
 }
 
-DemProcessPeer::DemProcessPeer(transport::DemProcessOptions o) : script_(o.script.string()) {
-  p_ = std::make_unique<transport::DemProcess>(std::move(o));
-  for (const auto& b : p_->beads()) info_.push_back({b.body_id, b.radius_m, b.mass_kg});
-}
-
-std::string DemProcessPeer::description() const {
-  std::ostringstream s;
-  s << "YADE child pid " << p_->pid() << " running " << script_;
-  return s.str();
-}
-
 }  // namespace sphdem::coupling

@@ -1,5 +1,7 @@
 #include "sphdem/transport/dem_process.hpp"
 
+#include "sphdem/transport/child_process.hpp"
+
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -49,28 +51,6 @@ std::chrono::milliseconds to_ms(double s) {
   return std::chrono::milliseconds(static_cast<long long>(std::ceil(s * 1000.0)));
 }
 
-std::string find_python(const std::string& requested) {
-  if (!requested.empty()) return requested;
-  if (const char* e = std::getenv("SPHDEM_PYTHON"); e && *e) return e;
-  // Debian's YADE is built for the system interpreter; a pyenv/venv python3 earlier on PATH
-  // would not find its numpy or zmq.
-  if (access("/usr/bin/python3", X_OK) == 0) return "/usr/bin/python3";
-  return "python3";
-}
-
-// Resolves a bare command name on PATH before fork, so the child only needs execve.
-std::string resolve_exe(const std::string& name) {
-  if (name.find('/') != std::string::npos) return name;
-  const char* path = std::getenv("PATH");
-  std::stringstream ss(path ? path : "/usr/bin:/bin");
-  std::string d;
-  while (std::getline(ss, d, ':')) {
-    auto p = (d.empty() ? fs::path(".") : fs::path(d)) / name;
-    if (access(p.c_str(), X_OK) == 0) return p.string();
-  }
-  return name;
-}
-
 // The folder holding sphdem_bridge/: the installed package beside the running program
 // (<exe dir>/SPHDEM_BRIDGE_REL_DIR, e.g. <prefix>/bin/../share/sphdem/python) when it is there,
 // else the source tree's (programs and tests run from the build tree).
@@ -82,116 +62,6 @@ fs::path default_bridge_dir() {
     if (fs::is_regular_file(d / "sphdem_bridge" / "__init__.py", ec)) return d;
   }
   return SPHDEM_BRIDGE_DIR;
-}
-
-const char* signal_name(int sig) {
-  const char* s = sigabbrev_np(sig);
-  return s ? s : "?";
-}
-
-// --- cleanup on SIGTERM / SIGINT / SIGHUP ------------------------------------------------------
-// The default action of these signals ends the coupler without running destructors: the child
-// would still die (PR_SET_PDEATHSIG), but a private directory not yet removed (before the end of
-// the handshake) would stay. The handler kills every live child's process group, removes their
-// private directories, says so on stderr, then lets the signal's default action end the process.
-// Everything it touches is a fixed-size, lock-free slot; it calls only async-signal-safe functions.
-struct LiveChild {
-  std::atomic<bool> used{false};
-  std::atomic<int> pid{0};
-  std::atomic<bool> dir_live{false};
-  char dir[512] = {};
-};
-constexpr int kLiveSlots = 16;
-LiveChild g_live[kLiveSlots];
-constexpr int kTermSignals[] = {SIGTERM, SIGINT, SIGHUP};
-
-void put(char* buf, std::size_t& n, std::size_t cap, const char* s) {
-  while (*s && n + 1 < cap) buf[n++] = *s++;
-}
-void put_int(char* buf, std::size_t& n, std::size_t cap, long v) {
-  char d[24];
-  int k = 0;
-  do d[k++] = char('0' + v % 10), v /= 10;
-  while (v > 0 && k < 23);
-  while (k > 0 && n + 1 < cap) buf[n++] = d[--k];
-}
-
-void on_termination_signal(int sig) {
-  const char* name = sig == SIGTERM ? "SIGTERM" : sig == SIGINT ? "SIGINT" : sig == SIGHUP ? "SIGHUP" : "a signal";
-  for (auto& s : g_live) {
-    if (!s.used.load()) continue;
-    char msg[800];
-    std::size_t n = 0;
-    put(msg, n, sizeof msg, program_invocation_short_name);
-    put(msg, n, sizeof msg, ": caught ");
-    put(msg, n, sizeof msg, name);
-    const int pid = s.pid.load();
-    if (pid > 0) {
-      ::kill(-pid, SIGKILL);
-      ::kill(pid, SIGKILL);
-      put(msg, n, sizeof msg, ": killed the DEM child (pid ");
-      put_int(msg, n, sizeof msg, pid);
-      put(msg, n, sizeof msg, ")");
-    }
-    if (s.dir_live.exchange(false)) {
-      for (const char* leaf : {"/ctl", "/beads.shm"}) {
-        char f[600];
-        std::size_t m = 0;
-        put(f, m, sizeof f, s.dir);
-        put(f, m, sizeof f, leaf);
-        f[m] = 0;
-        ::unlink(f);
-      }
-      ::rmdir(s.dir);
-      put(msg, n, sizeof msg, "; removed ");
-      put(msg, n, sizeof msg, s.dir);
-    }
-    put(msg, n, sizeof msg, "\n");
-    [[maybe_unused]] auto w = ::write(2, msg, n);
-  }
-  struct sigaction dfl {};
-  dfl.sa_handler = SIG_DFL;
-  ::sigaction(sig, &dfl, nullptr);
-  ::raise(sig);  // blocked while the handler runs: delivered, with the default action, on return
-}
-
-// Installs the handler for each termination signal whose disposition is still the default (a
-// program with its own handler, or one that ignores SIGHUP under nohup, keeps it).
-void install_termination_handlers() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    for (int sig : kTermSignals) {
-      struct sigaction old {};
-      if (::sigaction(sig, nullptr, &old) != 0) continue;
-      if ((old.sa_flags & SA_SIGINFO) || old.sa_handler != SIG_DFL) continue;
-      struct sigaction sa {};
-      sa.sa_handler = on_termination_signal;
-      sigfillset(&sa.sa_mask);
-      ::sigaction(sig, &sa, nullptr);
-    }
-  });
-}
-
-int claim_live_slot(const fs::path& dir) {
-  const std::string d = dir.string();
-  for (int i = 0; i < kLiveSlots; ++i) {
-    bool expected = false;
-    if (!g_live[i].used.compare_exchange_strong(expected, true)) continue;
-    const std::size_t n = std::min(d.size(), sizeof g_live[i].dir - 1);
-    std::memcpy(g_live[i].dir, d.data(), n);
-    g_live[i].dir[n] = 0;
-    g_live[i].pid.store(0);
-    g_live[i].dir_live.store(n == d.size());  // a truncated path is never removed
-    return i;
-  }
-  return -1;  // more than kLiveSlots children at once: those rely on PDEATHSIG and the sweep
-}
-
-void release_live_slot(int i) {
-  if (i < 0) return;
-  g_live[i].dir_live.store(false);
-  g_live[i].pid.store(0);
-  g_live[i].used.store(false);
 }
 
 }  // namespace
@@ -208,10 +78,9 @@ DemProcess::DemProcess(DemProcessOptions opts) : opts_(std::move(opts)) {
   if (ec) throw std::runtime_error("cannot create output dir " + opts_.output_dir.string() + ": " + ec.message());
   log_path_ = fs::absolute(opts_.output_dir) / "dem_bridge.log";
 
-  if (opts_.handle_termination_signals) install_termination_handlers();
   dir_ = std::make_unique<PrivateDir>();
   dir_path_ = dir_->path();
-  live_slot_ = claim_live_slot(dir_path_);
+  child_ = std::make_unique<ChildProcess>(dir_path_, opts_.handle_termination_signals);
   shm_path_ = dir_path_ / "beads.shm";
   try {
     chan_ = ZmqChannel::bind("ipc://" + (dir_path_ / "ctl").string());
@@ -228,7 +97,7 @@ DemProcess::DemProcess(DemProcessOptions opts) : opts_(std::move(opts)) {
 }
 
 DemProcess::~DemProcess() {
-  if (!failed_ && !closed_ && pid_ > 0) {
+  if (!failed_ && !closed_ && pid() > 0) {
     try {
       shutdown();
     } catch (...) {
@@ -238,6 +107,7 @@ DemProcess::~DemProcess() {
   cleanup();
 }
 
+// ---------------------------------------------------------------------------------------------
 // ---------------------------------------------------------------------------------------------
 void DemProcess::spawn() {
   // Everything the child needs is built before fork: after fork in a possibly multi-threaded
@@ -270,129 +140,34 @@ void DemProcess::spawn() {
 
   std::vector<std::string> envs;
   for (auto& [k, v] : env) envs.push_back(k + "=" + v);
-  std::vector<char*> argv, envp;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  for (auto& s : envs) envp.push_back(s.data());
-  envp.push_back(nullptr);
-
-  const int logfd = ::open(log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (logfd < 0) fail(Cause::spawn_failed, "cannot open log " + log_path_.string() + ": " + std::strerror(errno));
-  const int nullfd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
-  int errpipe[2];  // CLOEXEC: EOF on exec success, errno bytes on exec failure
-  if (::pipe2(errpipe, O_CLOEXEC) != 0) {
-    ::close(logfd);
-    fail(Cause::spawn_failed, std::string("pipe2: ") + std::strerror(errno));
-  }
-  const pid_t parent = getpid();
-  // Termination signals wait until the child's pid is in its slot (so the handler kills it) and
-  // until the child has dropped the inherited handler (which must not run in the child).
-  sigset_t term, old_mask;
-  sigemptyset(&term);
-  for (int sig : kTermSignals) sigaddset(&term, sig);
-  ::pthread_sigmask(SIG_BLOCK, &term, &old_mask);
-
-  const pid_t pid = ::fork();
-  if (pid < 0) {
-    ::pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
-    ::close(logfd), ::close(errpipe[0]), ::close(errpipe[1]);
-    fail(Cause::spawn_failed, std::string("fork: ") + std::strerror(errno));
-  }
-  if (pid == 0) {
-    struct sigaction dfl {};
-    dfl.sa_handler = SIG_DFL;
-    for (int sig : kTermSignals) {
-      struct sigaction cur {};
-      if (::sigaction(sig, nullptr, &cur) == 0 && cur.sa_handler == on_termination_signal)
-        ::sigaction(sig, &dfl, nullptr);
-    }
-    ::pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
-    // Own process group so the whole DEM side can be killed at once; die with the coupler.
-    ::setpgid(0, 0);
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (::getppid() != parent) ::_exit(127);  // parent died before prctl took effect
-    ::dup2(nullfd, 0);
-    ::dup2(logfd, 1);
-    ::dup2(logfd, 2);
-    ::execve(argv[0], argv.data(), envp.data());
-    const int err = errno;
-    [[maybe_unused]] auto w = ::write(errpipe[1], &err, sizeof err);
-    ::_exit(127);
-  }
-  pid_ = pid;
-  ::setpgid(pid, pid);  // also from the parent: no race with an early kill(-pid)
-  if (live_slot_ >= 0) g_live[live_slot_].pid.store(pid);
-  ::pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
-  ::close(logfd);
-  if (nullfd >= 0) ::close(nullfd);
-  ::close(errpipe[1]);
   int err = 0;
-  ssize_t r;
-  do r = ::read(errpipe[0], &err, sizeof err);
-  while (r < 0 && errno == EINTR);
-  ::close(errpipe[0]);
-  if (r == sizeof err)
+  try {
+    err = child_->start(args, envs, log_path_);
+  } catch (const std::exception& e) {
+    fail(Cause::spawn_failed, e.what());
+  }
+  if (err != 0)
     fail(Cause::spawn_failed, "cannot execute '" + python + "': " + std::strerror(err) +
                                   " (set DemProcessOptions::python or $SPHDEM_PYTHON)");
 }
 
 // ---------------------------------------------------------------------------------------------
-bool DemProcess::child_gone() {
-  if (pid_ <= 0 || reaped_) return true;
-  int st = 0;
-  pid_t r = ::waitpid(pid_, &st, WNOHANG);
-  if (r == pid_) {
-    reaped_ = true;
-    wait_status_ = st;
-    return true;
-  }
-  return false;
-}
-
+bool DemProcess::child_gone() { return !child_ || child_->gone(); }
 void DemProcess::kill_and_reap() noexcept {
-  if (pid_ <= 0 || reaped_) return;
-  ::kill(-pid_, SIGKILL);  // the process group: YADE may have helpers
-  ::kill(pid_, SIGKILL);
-  int st = 0;
-  while (::waitpid(pid_, &st, 0) < 0 && errno == EINTR) {
-  }
-  reaped_ = true;
-  wait_status_ = st;
+  if (child_) child_->kill_and_reap();
 }
+int DemProcess::wait_status() const { return child_ ? child_->wait_status() : 0; }
+int DemProcess::pid() const { return child_ ? child_->pid() : -1; }
+std::string DemProcess::exit_description() const { return child_ ? child_->exit_description() : "never started"; }
+std::string DemProcess::log_tail(std::size_t max_bytes) const { return file_tail(log_path_, max_bytes); }
 
 void DemProcess::cleanup() noexcept {
   kill_and_reap();
   seg_.unmap();
   chan_.reset();
-  if (live_slot_ >= 0) g_live[live_slot_].dir_live.store(false);  // before the names go
+  if (child_) child_->dir_removed();  // before the names go
   if (dir_) dir_->remove();
-  release_live_slot(live_slot_);
-  live_slot_ = -1;
-}
-
-std::string DemProcess::exit_description() const {
-  if (WIFEXITED(wait_status_)) return "exited with status " + std::to_string(WEXITSTATUS(wait_status_));
-  if (WIFSIGNALED(wait_status_)) {
-    const int s = WTERMSIG(wait_status_);
-    return "was killed by signal " + std::to_string(s) + " (SIG" + signal_name(s) + ")";
-  }
-  return "ended (wait status " + std::to_string(wait_status_) + ")";
-}
-
-std::string DemProcess::log_tail(std::size_t max_bytes) const {
-  std::ifstream f(log_path_, std::ios::binary);
-  if (!f) return {};
-  f.seekg(0, std::ios::end);
-  const auto size = static_cast<std::size_t>(f.tellg());
-  const std::size_t from = size > max_bytes ? size - max_bytes : 0;
-  f.seekg(static_cast<std::streamoff>(from));
-  std::string s(size - from, '\0');
-  f.read(s.data(), static_cast<std::streamsize>(s.size()));
-  if (from > 0) {
-    auto nl = s.find('\n');  // start at a whole line
-    if (nl != std::string::npos) s.erase(0, nl + 1);
-  }
-  return s;
+  if (child_) child_->release();
 }
 
 void DemProcess::fail(Cause c, const std::string& what) {
@@ -404,7 +179,7 @@ void DemProcess::fail(Cause c, const std::string& what) {
     msg += "\n--- last lines of " + log_path_.string() + " ---\n" + tail;
   else if (c == Cause::script_error)
     msg += "\n(full output in " + log_path_.string() + ")";
-  throw DemProcessError(c, msg, pid_, dir_path_, tail);
+  throw DemProcessError(c, msg, pid(), dir_path_, tail);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -431,10 +206,10 @@ protocol::Bytes DemProcess::receive(Clock::duration timeout, MsgType want, Cause
       // It may have sent its last words just before dying; ZeroMQ's I/O thread may still be
       // moving them from the socket buffer.
       if (chan_->recv(msg, std::chrono::milliseconds(100))) break;
-      const bool sig = WIFSIGNALED(wait_status_);
+      const bool sig = WIFSIGNALED(wait_status());
       std::string what = "the DEM child " + exit_description();
       if (want == MsgType::hello) what += " before completing the handshake";
-      if (want == MsgType::hello && WIFEXITED(wait_status_) && WEXITSTATUS(wait_status_) == 0)
+      if (want == MsgType::hello && WIFEXITED(wait_status()) && WEXITSTATUS(wait_status()) == 0)
         what += ": the script finished without calling sphdem_bridge.run()";
       else if (want == MsgType::state)
         what += " during a coupling interval";
@@ -469,7 +244,7 @@ void DemProcess::handshake() {
   auto msg = receive(to_ms(opts_.handshake_timeout_s), MsgType::hello, Cause::handshake_timeout,
                      "no HELLO from the DEM script within " + std::to_string(opts_.handshake_timeout_s) +
                          " s: the script never called sphdem_bridge.run() (or importing YADE and building "
-                         "the scene took longer than handshake_timeout_s, case key coupling.dem_start_timeout)");
+                         "the scene took longer than handshake_timeout_s)");
   protocol::Hello hello;
   try {
     hello = protocol::decode_hello(msg);
@@ -521,20 +296,20 @@ void DemProcess::handshake() {
       reject(m.str());
     }
 
-  // Sub-steps: n_sub * dt_sub is the coupling interval exactly (both sides multiply the same
-  // two doubles), so DEM time and coupler time never drift apart.
-  n_sub_ = opts_.n_sub;
-  if (n_sub_ == 0) {
-    if (!(dt_crit_s_ > 0))
-      reject("n_sub = 0 (automatic) needs a critical time step, but the bridge reported none; "
-             "pass dt_crit to sphdem_bridge.run() or set n_sub");
-    n_sub_ = static_cast<std::uint32_t>(std::max(1.0, std::ceil(opts_.dt_couple_s / (opts_.dt_safety * dt_crit_s_))));
+  // Sub-steps: the scheme's policy (or the fixed count); n_sub * dt_sub is the coupling interval
+  // exactly (both sides multiply the same two doubles), so DEM time and coupler time never drift.
+  if (opts_.substeps) {
+    try {
+      n_sub_ = opts_.substeps(opts_.dt_couple_s, dt_crit_s_);
+    } catch (const std::exception& e) {
+      reject(e.what());
+    }
+  } else {
+    n_sub_ = opts_.n_sub;
   }
+  if (n_sub_ == 0) reject("no DEM sub-step count (DemProcessOptions: n_sub = 0 and no sub-step policy)");
   dt_sub_s_ = opts_.dt_couple_s / n_sub_;
   dt_couple_s_ = dt_sub_s_ * n_sub_;
-  if (dt_crit_s_ > 0 && dt_sub_s_ > dt_crit_s_ && !opts_.allow_supercritical)
-    reject("DEM sub-step " + std::to_string(dt_sub_s_) + " s exceeds the critical time step " +
-           std::to_string(dt_crit_s_) + " s; raise n_sub");
 
   protocol::Welcome w;
   w.fixed.accepted = 1;
@@ -543,14 +318,14 @@ void DemProcess::handshake() {
   w.fixed.dt_sub_s = dt_sub_s_;
   if (!send_watching(protocol::encode_welcome(w, seq_++), kSendBudget)) {
     if (child_gone())
-      fail(WIFSIGNALED(wait_status_) ? Cause::child_killed : Cause::child_exited,
+      fail(WIFSIGNALED(wait_status()) ? Cause::child_killed : Cause::child_exited,
            "the DEM child " + exit_description() + " before completing the handshake (WELCOME unsent)");
     fail(Cause::handshake_timeout, "the DEM side did not take WELCOME within " +
                                        std::to_string(std::chrono::duration<double>(kSendBudget).count()) + " s");
   }
   // Both ends are connected and mapped, so the names are no longer needed: removing them now
   // means even a coupler killed by SIGKILL leaves no socket or segment behind.
-  if (live_slot_ >= 0) g_live[live_slot_].dir_live.store(false);
+  child_->dir_removed();
   dir_->remove();
 }
 
@@ -575,7 +350,7 @@ std::span<const double> DemProcess::impulse_N_s() const {
 
 void DemProcess::begin_step(double t_s) {
   if (failed_ || closed_)
-    throw DemProcessError(Cause::failed_state, "DemProcess: step after a failure or shutdown", pid_,
+    throw DemProcessError(Cause::failed_state, "DemProcess: step after a failure or shutdown", pid(),
                           dir_path_, {});
   if (in_step_) throw std::logic_error("DemProcess::begin_step called twice without finish_step");
   protocol::StepFixed f{};
@@ -590,7 +365,7 @@ void DemProcess::begin_step(double t_s) {
   if (!send_watching(protocol::encode_step(f, seg_.mapped() ? std::span<const double>{} : force_, seq_++),
                      kSendBudget)) {
     if (child_gone())
-      fail(WIFSIGNALED(wait_status_) ? Cause::child_killed : Cause::child_exited,
+      fail(WIFSIGNALED(wait_status()) ? Cause::child_killed : Cause::child_exited,
            "the DEM child " + exit_description() + " between coupling intervals (STEP at t = " +
                std::to_string(t_s) + " s unsent)");
     fail(Cause::step_timeout, "the DEM side did not take STEP at t = " + std::to_string(t_s) + " s within " +
@@ -612,7 +387,7 @@ void DemProcess::finish_step() {
   auto msg = receive(remaining, MsgType::state, Cause::step_timeout,
                      "no STATE from the DEM side within " + std::to_string(budget) +
                          " s of sending STEP at t = " + std::to_string(t_begin_s_) +
-                         " s: the DEM script hangs (step_timeout_s, case key coupling.dem_step_timeout)");
+                         " s: the DEM script hangs (step_timeout_s)");
   try {
     auto v = protocol::decode_state(msg, static_cast<std::uint32_t>(beads_.size()));
     if (bool(v.fixed.flags & protocol::kFlagShm) != seg_.mapped())
@@ -634,7 +409,7 @@ void DemProcess::finish_step() {
 
 std::vector<std::string> DemProcess::checkpoint(const std::string& prefix, double t_s) {
   if (failed_ || closed_)
-    throw DemProcessError(Cause::failed_state, "DemProcess: checkpoint after a failure or shutdown", pid_,
+    throw DemProcessError(Cause::failed_state, "DemProcess: checkpoint after a failure or shutdown", pid(),
                           dir_path_, {});
   if (in_step_) throw std::logic_error("DemProcess::checkpoint during an interval");
   if (!(hello_flags_ & protocol::kFlagCanCheckpoint))
@@ -646,7 +421,7 @@ std::vector<std::string> DemProcess::checkpoint(const std::string& prefix, doubl
   const auto sent = Clock::now();
   if (!send_watching(protocol::encode_checkpoint(c, seq_++), kSendBudget)) {
     if (child_gone())
-      fail(WIFSIGNALED(wait_status_) ? Cause::child_killed : Cause::child_exited,
+      fail(WIFSIGNALED(wait_status()) ? Cause::child_killed : Cause::child_exited,
            "the DEM child " + exit_description() + " before a checkpoint (CHECKPOINT unsent)");
     fail(Cause::step_timeout, "the DEM side did not take CHECKPOINT within " +
                                   std::to_string(std::chrono::duration<double>(kSendBudget).count()) + " s");
@@ -681,8 +456,9 @@ void DemProcess::shutdown() {
   const auto deadline = Clock::now() + to_ms(opts_.bye_timeout_s);
   send_watching(protocol::encode_bye(0, seq_++), to_ms(opts_.bye_timeout_s));  // a dead child needs none
   while (!child_gone() && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  const bool clean = reaped_ && WIFEXITED(wait_status_) && WEXITSTATUS(wait_status_) == 0;
-  if (!reaped_) {
+  const bool reaped = child_->reaped();
+  const bool clean = reaped && WIFEXITED(wait_status()) && WEXITSTATUS(wait_status()) == 0;
+  if (!reaped) {
     kill_and_reap();
     failed_ = true;
     fail(Cause::step_timeout, "the DEM child did not exit within " + std::to_string(opts_.bye_timeout_s) +
@@ -690,7 +466,7 @@ void DemProcess::shutdown() {
   }
   if (!clean) {
     failed_ = true;
-    fail(WIFSIGNALED(wait_status_) ? Cause::child_killed : Cause::child_exited,
+    fail(WIFSIGNALED(wait_status()) ? Cause::child_killed : Cause::child_exited,
          "after BYE the DEM child " + exit_description());
   }
   cleanup();

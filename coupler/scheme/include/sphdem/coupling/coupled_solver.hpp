@@ -20,9 +20,11 @@
 #include <functional>
 #include <iosfwd>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "sphdem/coupling/coupling_scheme.hpp"
 #include "sphdem/coupling/dem_peer.hpp"
 #include "sphdem/coupling/undisturbed_velocity.hpp"
 #include "sphdem/sph/case_file.hpp"
@@ -106,7 +108,24 @@ class CoupledSolver {
   // dt_couple the scheme asks the DEM side for, from the SPH stable step at t = 0.
   static double choose_dt_couple(const sph::Simulation& sim, const CouplingParams& cp);
 
-  const IntervalReport& advance();  // one coupling interval
+  const IntervalReport& advance();  // one coupling interval, in the order of scheme()
+  const CouplingScheme& scheme() const { return *scheme_; }
+
+  // --- the parts of an interval a CouplingScheme calls (coupling_scheme.hpp), at time() --------
+  // With beads only: forces on the beads from the state at time(), copied to peer()->force();
+  // the DEM interval (dem_step(), or peer()->begin_step/finish_step and record_dem_walls());
+  // the reaction from an impulse per bead (n*3, N s); the bead states the DEM side reported;
+  // reaction and fluid fraction on the fluid; then, with or without beads, the SPH sub-steps;
+  // and the fluid impulse against the beads' (throws when the balance breaks).
+  void send_forces();
+  void dem_step();
+  void record_dem_walls();
+  void set_reaction(std::span<const double> impulse);
+  void take_bead_states();
+  void couple_fluid();
+  void step_fluid();
+  void check_momentum();
+  IntervalReport& report() { return rep_; }
   double time() const { return t_; }
   long intervals() const { return intervals_; }
   double dt_couple() const { return dt_couple_; }
@@ -186,6 +205,11 @@ class CoupledSolver {
   std::unique_ptr<FilteredOseenModes> self_;  // undisturbed-velocity model, null: none
   std::vector<double> u_self_, slip_;         // n*3 own disturbance, n slip speed of the last force
   IntervalReport rep_;
+  std::unique_ptr<CouplingScheme> scheme_;
+  std::vector<double> reaction_;   // n*3, force per bead on the fluid this interval (per depth in 2D)
+  double imp_abs_ = 0;             // sum_b |I_b| of this interval's bead impulses
+  std::array<double, 3> fext_{};   // external force total on the fluid during the SPH steps
+  double tsum_ = 0;                // s, time the SPH steps covered
   // kernel of the SPH engine, for eps sums
   std::function<double(double)> W_;
   double rc_ = 0;

@@ -2,24 +2,50 @@
 //
 // DemPeer is the step-level interface the scheme drives once per coupling interval:
 //   handshake info (dim, beads, dt_couple = n_sub * dt_sub exactly), fluid force per bead
-//   (held constant over the interval), step(t), then the bead states and the fluid impulse the
-//   DEM side actually applied over the interval.
+//   (held constant over the interval), step(t) (or begin_step(t) ... finish_step(), between
+//   which the caller may work while the DEM side sub-steps), then the bead states and the fluid
+//   impulse the DEM side actually applied over the interval.
 // Implementations:
-//   * DemProcessPeer — real YADE through sphdem::transport::DemProcess (child process).
+//   * DemProcessPeer — real YADE through sphdem::transport::DemProcess (child process;
+//                      dem_process_peer.hpp, the only coupling header that sees the transport).
+//                      Programs start it with start_dem_process() below.
 //   * FakeDemPeer    — in-process beads, symplectic Euler, no contacts, optional gravity; for
 //                      unit tests of the scheme without YADE.
+// A failure of the DEM side (script error, crash, hang, refused handshake) is a DemSideError.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "sphdem/transport/dem_process.hpp"
+namespace sphdem::sph {
+struct Params;
+}
 
 namespace sphdem::coupling {
+
+struct CouplingParams;
+
+// The DEM side failed: its script raised, it crashed or hung, or it was refused at the handshake.
+// cause() is a stable name (missing_script, spawn_failed, handshake_timeout, step_timeout,
+// child_exited, child_killed, script_error, version_mismatch, protocol_error, rejected,
+// failed_state); what() the message for the user, naming the case key that governs the limit
+// where one does; log_tail() the last lines of the DEM side's output (may be empty).
+class DemSideError : public std::runtime_error {
+ public:
+  DemSideError(std::string cause, const std::string& what, std::string log_tail = {})
+      : std::runtime_error(what), cause_(std::move(cause)), log_tail_(std::move(log_tail)) {}
+  const std::string& cause() const { return cause_; }
+  const std::string& log_tail() const { return log_tail_; }
+
+ private:
+  std::string cause_, log_tail_;
+};
 
 struct PeerBead {
   std::int64_t id = 0;  // DEM body id
@@ -43,6 +69,12 @@ class DemPeer {
   // n*3 [N], total fluid force per bead, constant over the next interval.
   virtual std::span<double> force() = 0;
   virtual void step(double t_start) = 0;
+  // The same interval in two halves: begin_step(t) hands force() to the DEM side, which then
+  // sub-steps on its own while the caller works; finish_step() waits (blocking, no busy wait)
+  // for its states. Between them force(), position(), velocity() and impulse() must not be
+  // touched. Default: begin_step does the whole step (a peer that cannot overlap).
+  virtual void begin_step(double t_start) { step(t_start); }
+  virtual void finish_step() {}
   virtual std::span<const double> position() const = 0;  // n*3 [m]
   virtual std::span<const double> velocity() const = 0;  // n*3 [m/s]
   virtual std::span<const double> impulse() const = 0;   // n*3 [N s] applied over the last interval
@@ -108,37 +140,14 @@ class FakeDemPeer final : public DemPeer {
 };
 
 // ---------------------------------------------------------------------------------------------
-class DemProcessPeer final : public DemPeer {
- public:
-  explicit DemProcessPeer(transport::DemProcessOptions o);
-  int dim() const override { return p_->dim(); }
-  const std::vector<PeerBead>& beads() const override { return info_; }
-  double dt_couple() const override { return p_->dt_couple_s(); }
-  double dt_sub() const override { return p_->dt_sub_s(); }
-  std::uint32_t n_sub() const override { return p_->n_sub(); }
-  double dt_crit() const override { return p_->dem_dt_crit_s(); }
-  bool has_initial_state() const override { return false; }
-  std::span<double> force() override { return p_->fluid_force_N(); }
-  void step(double t_start) override { p_->step(t_start); }
-  std::span<const double> position() const override { return p_->position_m(); }
-  std::span<const double> velocity() const override { return p_->velocity_m_s(); }
-  std::span<const double> impulse() const override { return p_->impulse_N_s(); }
-  double last_exchange_wall_s() const override { return p_->last_exchange_wall_s(); }
-  double last_bridge_wall_s() const override { return p_->last_bridge_wall_s(); }
-  double last_dem_step_wall_s() const override { return p_->last_step_wall_s(); }
-  std::string description() const override;
-  void shutdown() override { p_->shutdown(); }
-  bool can_checkpoint() const override { return p_->hello_flags() & protocol::kFlagCanCheckpoint; }
-  std::vector<std::string> save_state(const std::string& prefix, double t) override {
-    return p_->checkpoint(prefix, t);
-  }
-  bool restored() const override { return p_->hello_flags() & protocol::kFlagRestored; }
-  transport::DemProcess& process() { return *p_; }
-
- private:
-  std::unique_ptr<transport::DemProcess> p_;
-  std::vector<PeerBead> info_;
-  std::string script_;
+// The YADE script as a child process (DemProcessPeer), started for a case: the coupling interval
+// dt_couple asked for, the DEM sub-steps from the case's coupling.dem_dt_safety and the critical
+// step the script reports, gravity, domain and periodic axes handed to the script, its log in
+// out_dir/dem_bridge.log. restore_prefix (a checkpoint's DEM part): the script continues from it.
+struct DemStart {
+  std::string script, case_path, out_dir, restore_prefix;
+  double dt_couple = 0;  // s, requested
 };
+std::unique_ptr<DemPeer> start_dem_process(const DemStart& s, const CouplingParams& cp, const sph::Params& p);
 
 }  // namespace sphdem::coupling

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <span>
@@ -22,6 +23,8 @@
 
 namespace sphdem::transport {
 
+class ChildProcess;
+
 enum class ExchangeMode { shm, inline_payload };
 
 struct DemProcessOptions {
@@ -35,9 +38,13 @@ struct DemProcessOptions {
   ExchangeMode mode = ExchangeMode::shm;
 
   double dt_couple_s = 0;      // requested coupling interval [s] (required, > 0)
-  std::uint32_t n_sub = 0;     // DEM sub-steps per interval; 0: ceil(dt_couple/(safety*dt_crit))
-  double dt_safety = 0.5;      // fraction of the bridge-reported critical step used when n_sub==0
-  bool allow_supercritical = false;  // accept dt_sub > reported critical step (otherwise REJECT)
+  // DEM sub-steps per interval, chosen by the coupling scheme (sphdem::coupling::DemSubStepPolicy)
+  // from the critical step the bridge reports in its HELLO (<= 0: unknown): returns n_sub > 0, or
+  // throws a std::exception whose what() is sent to the bridge as the reason it is rejected.
+  // Unset: the fixed count n_sub (> 0). Either way dt_sub = dt_couple / n_sub and the effective
+  // interval is n_sub * dt_sub exactly (both sides multiply the same two doubles).
+  std::function<std::uint32_t(double dt_couple_s, double dt_crit_s)> substeps;
+  std::uint32_t n_sub = 0;     // fixed DEM sub-steps per interval when `substeps` is unset
 
   int dem_threads = 1;                 // OMP_NUM_THREADS for YADE (the SPH side needs the cores)
   double handshake_timeout_s = 30;     // from spawn to HELLO (YADE import takes ~3 s)
@@ -138,7 +145,7 @@ class DemProcess {
   // Clean shutdown: BYE, wait for exit; throws if the child does not exit with status 0.
   void shutdown();
 
-  int pid() const { return pid_; }
+  int pid() const;
   const std::filesystem::path& private_dir() const { return dir_path_; }
   const std::filesystem::path& log_path() const { return log_path_; }
 
@@ -154,19 +161,17 @@ class DemProcess {
                           DemProcessError::Cause timeout_cause, const std::string& timeout_msg);
   bool child_gone();  // reaps if exited; records status
   void kill_and_reap() noexcept;
+  int wait_status() const;
   void cleanup() noexcept;
   std::string log_tail(std::size_t max_bytes = 4000) const;
   std::string exit_description() const;
 
   DemProcessOptions opts_;
   std::unique_ptr<PrivateDir> dir_;
-  int live_slot_ = -1;  // entry of this child in the termination-signal handler's table
+  std::unique_ptr<ChildProcess> child_;  // the process itself (child_process.hpp)
   std::filesystem::path dir_path_, shm_path_, log_path_;
   std::unique_ptr<Channel> chan_;
   SharedSegment seg_;
-  int pid_ = -1;
-  bool reaped_ = false;
-  int wait_status_ = 0;
   bool failed_ = false, closed_ = false, in_step_ = false;
   std::uint32_t seq_ = 0;
 

@@ -27,7 +27,7 @@ class GatheredDemPeer final : public DemPeer {
  public:
   using Factory = std::function<std::unique_ptr<DemPeer>()>;
   // Collective over comm (duplicated). Rank 0 calls make() (which may return nullptr: no
-  // beads); an exception of make() is thrown on every rank (DemProcessError, CaseError,
+  // beads); an exception of make() is thrown on every rank (DemSideError, CaseError,
   // CheckpointError keep their type, anything else becomes std::runtime_error).
   GatheredDemPeer(const Factory& make, MPI_Comm comm);
   ~GatheredDemPeer() override;
