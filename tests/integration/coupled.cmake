@@ -74,3 +74,10 @@ add_test(NAME min_fluidisation_weight_balance
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/cases/min_fluidisation/sweep.py --exe $<TARGET_FILE:sphdem-coupler>
           --n 10 --m 7 --ratios 0.95 1.0 1.05 --out ${CMAKE_CURRENT_BINARY_DIR}/min_fluidisation --expect-umf 2)
 set_tests_properties(min_fluidisation_weight_balance PROPERTIES LABELS validation TIMEOUT 180)
+# Flow through the porous block of paper Fig. 4 (cases/porous_block/porous_block_flow.toml: the
+# band in a periodic box, fluid driven by a body force, real YADE): the flow rate against the
+# drag law's Darcy-like balance (cases/porous_block/check.py, README). Measured +3.2 % (U = 7.81e-4
+# against 7.57e-4 m/s, averaged over two lattice passages); tolerance 6 %. About 4 s of CPU.
+add_test(NAME porous_block_flow_against_drag_law
+  COMMAND sh -c "$<TARGET_FILE:sphdem-coupler> run ${PROJECT_SOURCE_DIR}/cases/porous_block/porous_block_flow.toml --quiet --overwrite --threads 1 --out ${CMAKE_CURRENT_BINARY_DIR}/porous_block_flow && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/cases/porous_block/check.py ${CMAKE_CURRENT_BINARY_DIR}/porous_block_flow --expect-within 6")
+set_tests_properties(porous_block_flow_against_drag_law PROPERTIES LABELS "integration;validation" TIMEOUT 300)
