@@ -33,8 +33,15 @@ add_test(NAME settling_undisturbed_velocity_coarse_2d_within_2_percent
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/benchmarks/settling_sweep.py --exe $<TARGET_FILE:sphdem-coupler>
           --dims 2 --ratios 1.5 --re 10 --out ${CMAKE_CURRENT_BINARY_DIR}/settling_undisturbed/coarse
           --set coupling.undisturbed_velocity="filtered_oseen_modes" --expect-within 2)
+# 3D, the coarsest cell (dx = 1.5 d, Re_p ~ 10): -0.31 % (approach 0.39 %) with the correction,
+# +5.3 % without; tolerance 1 % (3 x the measured error). About 4 s of CPU.
+add_test(NAME settling_undisturbed_velocity_coarse_3d_within_1_percent
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/benchmarks/settling_sweep.py --exe $<TARGET_FILE:sphdem-coupler>
+          --dims 3 --ratios 1.5 --re 10 --out ${CMAKE_CURRENT_BINARY_DIR}/settling_undisturbed/coarse3d
+          --set coupling.undisturbed_velocity="filtered_oseen_modes" --expect-within 1)
 set_tests_properties(settling_undisturbed_velocity_within_2_percent settling_uncorrected_misses_2_percent
-  settling_undisturbed_velocity_coarse_2d_within_2_percent PROPERTIES LABELS integration TIMEOUT 120)
+  settling_undisturbed_velocity_coarse_2d_within_2_percent settling_undisturbed_velocity_coarse_3d_within_1_percent
+  PROPERTIES LABELS "integration;validation" TIMEOUT 120)
 # Fluid fraction in a hydrostatic tank (issue 17): the same bead with gravity in the fluid
 # (hydrostatic start, buoyancy -V grad p from the SPH pressure), fluid fraction on (constant_mass,
 # continuity density, delta-SPH 0.1), default coupling. Measured: +9.7 % (approach 10.9 %, the
