@@ -288,16 +288,53 @@ int run_main(int argc, char** argv) {
         // estimate (the DEM side sees its first intervals, which check then discards).
         const long n_iv = static_cast<long>(std::ceil(p.t_end / cs.dt_couple()));
         cs.advance();
-        std::vector<double> w;
+        std::vector<double> w, sph_side, dem_side, trip, dem_steps;
+        double shift = 0;
         for (int k = 0; k < 3; ++k) {
           const auto t0 = std::chrono::steady_clock::now();
-          cs.advance();
+          const auto& r = cs.advance();
           w.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+          sph_side.push_back(r.sph_wall_s + r.scheme_wall_s);
+          dem_side.push_back(r.bridge_wall_s);
+          dem_steps.push_back(r.dem_step_wall_s);
+          trip.push_back(r.concurrent ? r.bridge_wall_s : r.exchange_wall_s);
+          shift = std::max(shift, r.max_shift_h);
         }
+        auto median = [](std::vector<double> v) { std::sort(v.begin(), v.end()); return v[1]; };
         std::sort(w.begin(), w.end());
         std::cout << "  estimated run time " << sph::format_duration(w[1] * n_iv) << " on "
                   << omp_get_max_threads() << " SPH thread(s) (" << w[1] * 1e3
                   << " ms per interval, median of 3 trial intervals; output not included)\n";
+        if (peer) {
+          // Both sides' cost per interval, and the scheme that would be faster (issue 18).
+          const double a = median(sph_side), b = median(trip), y = median(dem_side), ys = median(dem_steps);
+          const double seq = a + b, con = std::max(a, b);
+          const double gain = seq / std::max(con, 1e-12);
+          const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+          const bool share = static_cast<unsigned>(omp_get_max_threads() + cp.dem_threads) > cores;
+          std::cout << "  cost per interval (median of 3): SPH side " << a * 1e3 << " ms (SPH steps, sampling, "
+                    << "forces, eps, scatter on " << omp_get_max_threads() << " thread(s)), DEM side " << b * 1e3
+                    << " ms (round trip; bridge turn " << y * 1e3 << " ms, YADE stepping " << ys * 1e3 << " ms on "
+                    << cp.dem_threads << " thread(s))\n"
+                    << "  beads moved up to " << shift << " h per interval (coupling.concurrent_max_shift "
+                    << cp.concurrent_max_shift << " h)\n";
+          std::string choice = "sequential", why;
+          std::ostringstream g;
+          g << "sequential " << seq * 1e3 << " ms vs concurrent about " << con * 1e3 << " ms per interval ("
+            << gain << "x)";
+          if (shift > cp.concurrent_max_shift)
+            why = "the beads move more than coupling.concurrent_max_shift per interval (the fluid fraction's lag)";
+          else if (gain < 1.1)
+            why = g.str() + ": less than 1.1x to gain";
+          else if (share)
+            choice = "concurrent", why = g.str() + ", but the " + std::to_string(omp_get_max_threads()) + " SPH and " +
+                                         std::to_string(cp.dem_threads) + " DEM thread(s) share " +
+                                         std::to_string(cores) + " core(s): the gain needs a core for each side";
+          else
+            choice = "concurrent", why = g.str();
+          std::cout << "  scheme: the case asks for " << cp.scheme << "; check would choose " << choice << ": " << why
+                    << "\n";
+        }
       }
       if (peer) peer->shutdown();
       return 0;

@@ -184,6 +184,18 @@ def mode_undisturbed():
     print(f"undisturbed velocity on: restart at SPH step {step} of {last}: {n} later snapshots bit-identical")
 
 
+def mode_concurrent():
+    # coupling.scheme = concurrent: the learnt blocked DOFs and the fallback decision are part of
+    # the coupler's checkpoint state, and both sides exchange only at interval boundaries, so the
+    # restart is bit for bit as in the sequential scheme.
+    args = BASE + ["--set", 'coupling.scheme="concurrent"',
+                   "--set", "output.checkpoint_interval_steps=30", "--set", "output.checkpoint_keep=10"]
+    step, last, n, later, worst = restart_pair(args, 0.4)
+    if worst != 0:
+        fail(f"not bit for bit in the concurrent scheme: {worst:.3g}")
+    print(f"concurrent scheme: restart at SPH step {step} of {last}: {n} later snapshots bit-identical")
+
+
 def mode_contacts():
     # 16 touching beads thrown at each other, with friction, settling under their own gravity onto
     # the bottom wall: lasting, sliding contacts from the first interval on.

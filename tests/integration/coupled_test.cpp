@@ -123,6 +123,70 @@ TEST(Coupler, MomentumConservedWithYade) {
   fs::remove_all(o.output_dir);
 }
 
+// coupling.scheme = concurrent with real YADE (issue 18): YADE sub-steps each interval while the
+// fluid steps it, the reaction is the predicted impulse, which YADE's reported impulse must match
+// bit for bit (the run would throw otherwise): the balance stays exact every interval (< 1e-12,
+// as sequential), and fluid + bead momentum is conserved (constant-mass fluid fraction on).
+// Against the sequential run of the same box (the fluid fraction there uses the end-of-interval
+// positions, here the start's): after 40 intervals the beads are within 0.011 d of the
+// sequential ones and the fluid momentum within 0.3 % of its magnitude (measured 0.0035 d and
+// 0.098 %, tolerances 3x). Total momentum drift measured 7.8e-15 (sequential) and 1.7e-14
+// (concurrent) of the beads' momentum; tolerance 5e-14 (3x).
+TEST(Coupler, ConcurrentSchemeMatchesSequentialWithYade) {
+  coupling::register_coupling_keys();
+  auto run = [&](const std::string& scheme, std::vector<double>& x, std::array<double, 3>& pf) {
+    const std::string text =
+        "[case]\nname = \"box\"\ndimension = 2\n[domain]\nlo = [0.0, 0.0]\nhi = [0.004, 0.004]\n"
+        "periodic = [true, true]\n[fluid]\ndensity = 1000.0\nviscosity = 1.0e-6\nsound_speed = 0.1\n"
+        "eos = \"linear\"\n[sph]\nspacing = 2.5e-4\n[time]\nend = 1.0\n[[fluid_block]]\n"
+        "lo = [0.0, 0.0]\nhi = [0.004, 0.004]\n[coupling]\nfluid_fraction = true\nsph_substeps = 4\n"
+        "scheme = \"" + scheme + "\"\n";
+    const auto cf = sph::CaseFile::parse(text, "box.toml");
+    auto sim = sph::make_simulation(sph::Params::from_case(cf));
+    const auto cp = coupling::CouplingParams::from_case(cf);
+    transport::DemProcessOptions o;
+    o.script = src + "/tests/integration/dem_scripts/coupled_free_beads.py";
+    o.output_dir = tmpdir("scheme_" + scheme);
+    o.dt_couple_s = coupling::CoupledSolver::choose_dt_couple(*sim, cp);
+    coupling::DemProcessPeer peer(o);
+    std::ostringstream log;
+    coupling::CoupledSolver cs(*sim, &peer, cp, log, true);
+    cs.advance();  // interval 0: zero force (states arrive after it)
+    const auto p0f = cs.fluid_momentum(), p0b = cs.bead_momentum();
+    double worst = 0;
+    int concurrent = 0;
+    for (int k = 0; k < 40; ++k) {
+      const auto& rep = cs.advance();
+      concurrent += rep.concurrent;
+      EXPECT_LT(rep.mismatch, 1e-12) << scheme << " interval " << k + 1;
+      const auto a = cs.fluid_momentum(), b = cs.bead_momentum();
+      double e2 = 0;
+      for (int d = 0; d < 3; ++d) e2 += std::pow(a[d] + b[d] - p0f[d] - p0b[d], 2);
+      worst = std::max(worst, std::sqrt(e2) / std::hypot(p0b[0], p0b[1], p0b[2]));
+    }
+    std::printf("%s: %d of 40 intervals concurrent, total momentum drift %.3g of the beads'\n", scheme.c_str(),
+                concurrent, worst);
+    EXPECT_LT(worst, 5e-14) << scheme << ": fluid + bead momentum not conserved";
+    if (scheme == "concurrent") EXPECT_GE(concurrent, 38);
+    x = cs.bead_position();
+    pf = cs.fluid_momentum();
+    peer.shutdown();
+    fs::remove_all(o.output_dir);
+    return 2 * peer.beads()[0].radius;
+  };
+  std::vector<double> xs, xc;
+  std::array<double, 3> ps{}, pc{};
+  const double d = run("sequential", xs, ps);
+  run("concurrent", xc, pc);
+  double dx = 0;
+  for (std::size_t b = 0; b < xs.size() / 3; ++b)
+    dx = std::max(dx, std::hypot(xc[3 * b] - xs[3 * b], xc[3 * b + 1] - xs[3 * b + 1]) / d);
+  const double dp = std::hypot(pc[0] - ps[0], pc[1] - ps[1]) / std::hypot(ps[0], ps[1]);
+  std::printf("concurrent vs sequential after 40 intervals: beads %.3g d, fluid momentum %.3g\n", dx, dp);
+  EXPECT_LT(dx, 0.011) << "bead positions, in diameters";
+  EXPECT_LT(dp, 3e-3) << "fluid momentum, relative";
+}
+
 // Issue 17 with real YADE beads: fluid fraction on (constant-mass form, the default), the total
 // momentum of fluid + beads stays at its value after interval 0 (when the beads' states arrive
 // and eq. 13 sets the masses) to round-off. Measured 1.1e-14 of the beads' momentum over 60

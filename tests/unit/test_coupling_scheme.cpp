@@ -104,6 +104,47 @@ TEST(CouplingScheme, MomentumBalanceExactEveryInterval) {
   EXPECT_GT(total_abs, 0);
 }
 
+// coupling.scheme = concurrent (issue 18): the fluid gets the reaction of the impulse the scheme
+// predicts before the DEM side steps, and the DEM side's reported impulse must equal it bit for
+// bit, so the balance is exact every interval as in the sequential scheme (fluid fraction on,
+// constant-mass form). Interval 0 runs sequentially (the beads' blocked DOFs are learnt from its
+// impulses), every later one concurrently. Frozen beads (every DOF blocked): their zero impulse
+// is learnt and predicted. Measured: momentum change over an interval 1.2e-15 (free) and 2.2e-16
+// (frozen) of the momentum scale; tolerance 4e-15; impulse mismatch below 1e-12 as above.
+TEST(CouplingScheme, ConcurrentMomentumBalanceExactEveryInterval) {
+  for (const bool frozen : {false, true}) {
+    Scene s(periodic_box("drag_law = \"di_felice_1994\"\nfluid_fraction = true\nsph_substeps = 4\n"
+                         "scheme = \"concurrent\"\n"));
+    ASSERT_EQ(s.cp.scheme, "concurrent");
+    FakeDemOptions o;
+    o.dim = 2;
+    o.dt_couple = CoupledSolver::choose_dt_couple(*s.sim, s.cp);
+    o.n_sub = 8;
+    o.frozen = frozen;
+    FakeDemPeer peer(bead_grid(4, 3, 0.0011, 0.0013, 0.0006, 1e-4, 2500, {0.004, 0, 0}), o);
+    std::ostringstream log;
+    CoupledSolver cs(*s.sim, &peer, s.cp, log, true);
+    ASSERT_STREQ(cs.scheme().name(), "concurrent");
+    double worst = 0;
+    int concurrent = 0;
+    for (int k = 0; k < 40; ++k) {
+      const auto pf0 = cs.fluid_momentum(), pb0 = cs.bead_momentum();
+      const auto& rep = cs.advance();
+      const auto pf1 = cs.fluid_momentum(), pb1 = cs.bead_momentum();
+      concurrent += rep.concurrent;
+      std::array<double, 3> err{};
+      for (int d = 0; d < 3; ++d) err[d] = (pf1[d] - pf0[d]) + (pb1[d] - pb0[d]);
+      worst = std::max(worst, norm(err) / std::max(1e-30, norm(pf0) + norm(pb0) + norm(rep.bead_impulse)));
+      EXPECT_LT(rep.mismatch, 1e-12) << "interval " << k;
+    }
+    std::printf("frozen %d: %d of 40 intervals concurrent, worst momentum change %.3g of the scale\n", frozen,
+                concurrent, worst);
+    EXPECT_EQ(concurrent, 39) << "interval 0 learns the blocked DOFs, the others run concurrently";
+    EXPECT_LT(worst, 4e-15) << "fluid + bead momentum changed over an interval";
+    EXPECT_EQ(cs.sequential_fallbacks(), 1);
+  }
+}
+
 // A bead with tau_p / dt_couple = 0.01 relaxes to the fluid velocity in one interval and never
 // overshoots it (explicit drag would oscillate and blow up at this ratio).
 TEST(CouplingScheme, StiffDragRelaxesWithoutOvershoot) {

@@ -156,6 +156,9 @@ void read_coupler_group(const std::string& path, CoupledRestart& r) {
     if (ns < 0) throw CheckpointError(path + ":/coupler: negative undisturbed_velocity_state");
     if (ns > 0) c.self_modes = R.ds<double>("undisturbed_velocity_modes", H5T_NATIVE_DOUBLE, n, static_cast<int>(ns));
   }
+  // The concurrent scheme's state (checkpoints written before it existed have none: all unknown).
+  if (H5Lexists(g.id, "dof_state", H5P_DEFAULT) > 0) c.dof = R.ds<double>("dof_state", H5T_NATIVE_DOUBLE, n, 3);
+  if (H5Aexists(g.id, "sequential_next") > 0) c.sequential_next = R.l("sequential_next") != 0;
   const long nxf = R.l("force_positions");  // 0 before the first interval
   c.x_force = R.ds<double>("force_position", H5T_NATIVE_DOUBLE, nxf > 0 ? n : 0, 3);
   const long ni = R.l("bead_snapshots");
@@ -301,6 +304,10 @@ bool write_coupler_group(hid_t file, const CouplerState& s, const CoupledRunOpti
                       "fluid fraction at the bead used by the last force");
   ok = ok && write_ds(g.id, "force_position", H5T_NATIVE_DOUBLE, s.x_force.data(), s.x_force.empty() ? 0 : n, 3, "m",
                       "bead centres where the last force was computed (its reaction is scattered there)");
+  attr_long(g.id, "sequential_next", s.sequential_next ? 1 : 0);
+  if (!s.dof.empty())
+    ok = ok && write_ds(g.id, "dof_state", H5T_NATIVE_DOUBLE, s.dof.data(), n, 3, "-",
+                        "per bead component: -1 unknown, 0 blocked, 1 free (learnt from the DEM side's impulses)");
   if (ns > 0)
     ok = ok && write_ds(g.id, "undisturbed_velocity_modes", H5T_NATIVE_DOUBLE, s.self_modes.data(), n,
                         static_cast<int>(ns), "-",

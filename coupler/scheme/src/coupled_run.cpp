@@ -584,6 +584,10 @@ CoupledRunSummary run_coupled(CoupledSolver& cs, const CoupledRunOptions& opt, s
           << " % (bridge turn " << 100 * cs.total_bridge_wall() / iv << " %), scheme (sampling, "
           << "eps, forces, scatter) " << 100 * cs.total_scheme_wall() / iv << " %\n"
           << std::defaultfloat;
+      if (std::string(cs.scheme().name()) == "concurrent")
+        log << "coupler: concurrent scheme: " << cs.concurrent_intervals() << " interval(s) concurrent, "
+            << cs.sequential_fallbacks() << " sequential (blocked DOFs being learnt, or beads past "
+            << "coupling.concurrent_max_shift)\n";
     }
   }
   return s;

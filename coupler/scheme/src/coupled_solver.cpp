@@ -55,7 +55,7 @@ double CoupledSolver::choose_dt_couple(const sph::Simulation& sim, const Couplin
 CoupledSolver::CoupledSolver(sph::Simulation& sim, DemPeer* peer, CouplingParams cp,
                              std::ostream& log, bool quiet)
     : sim_(sim), peer_(peer), cp_(std::move(cp)), log_(log), quiet_(quiet), dim_(sim.dimension()),
-      scheme_(std::make_unique<SequentialScheme>()) {
+      scheme_(make_coupling_scheme(cp_.scheme)) {
   const auto& p = sim_.params();
   W_ = make_kernel(p.kernel, dim_, p.h, rc_);
   mu_ = p.rho0 * p.nu;
@@ -89,6 +89,7 @@ CoupledSolver::CoupledSolver(sph::Simulation& sim, DemPeer* peer, CouplingParams
     f_.assign(3 * n, 0.0);
     u_b_.assign(3 * n, 0.0);
     eps_b_.assign(n, 1.0);
+    dof_.assign(3 * n, -1.0);
     u_self_.assign(3 * n, 0.0);
     slip_.assign(n, 0.0);
     if (cp_.undisturbed_velocity != "none") {
@@ -139,6 +140,11 @@ CoupledSolver::CoupledSolver(sph::Simulation& sim, DemPeer* peer, CouplingParams
                                            : (cp_.buoyancy ? "off (no gravity)" : "off (case key)"))
            << (dim_ == 2 ? ", 2D slab thickness " + std::to_string(slab_) + " m" : std::string())
            << ", undisturbed velocity " << cp_.undisturbed_velocity << "\n";
+      if (cp_.scheme != "sequential")
+        log_ << "coupler: scheme " << cp_.scheme << " (YADE sub-steps an interval while the fluid steps it; fluid "
+             << "fraction from the bead positions " << (cp_.predicted_fraction ? "predicted (x + v dt_couple)" : "at the interval's start")
+             << "; an interval that moves a bead more than " << cp_.concurrent_max_shift
+             << " h is followed by a sequential one)\n";
       if (!have_state_ && !peer_->restored())  // a restart takes them from its checkpoint
         log_ << "coupler: the DEM side reports bead states after the first interval: interval 0 "
                 "runs with zero fluid force\n";
@@ -409,6 +415,24 @@ void CoupledSolver::set_reaction(std::span<const double> imp) {
 // The bead states the DEM side reported at the end of the interval.
 void CoupledSolver::take_bead_states() {
   const std::size_t n = peer_->n_beads();
+  if (have_state_) {  // the largest displacement over the interval (nearest image on periodic axes)
+    const auto& p = sim_.params();
+    const auto pos = peer_->position();
+    double m2 = 0;
+    for (std::size_t b = 0; b < n; ++b) {
+      double r2 = 0;
+      for (int d = 0; d < dim_; ++d) {
+        double dx = pos[3 * b + d] - x_[3 * b + d];
+        if (p.periodic[d]) {
+          const double L = p.hi[d] - p.lo[d];
+          dx -= L * std::round(dx / L);
+        }
+        r2 += dx * dx;
+      }
+      m2 = std::max(m2, r2);
+    }
+    rep_.max_shift_h = std::sqrt(m2) / p.h;
+  }
   std::copy(peer_->position().begin(), peer_->position().end(), x_.begin());
   std::copy(peer_->velocity().begin(), peer_->velocity().end(), v_.begin());
   if (!have_state_) {
@@ -430,11 +454,18 @@ void CoupledSolver::take_bead_states() {
 
 // (e)-(f) reaction (at the positions where the force was computed) and fluid fraction (at the
 // bead positions known now) on the fluid.
-void CoupledSolver::couple_fluid() {
+void CoupledSolver::couple_fluid(const std::vector<double>* fraction_at) {
   const auto t1 = clk::now();
   const std::size_t n = peer_->n_beads();
   sim_.clear_external_forces();
-  if (have_state_) {
+  if (have_state_ && fraction_at) {
+    std::vector<double> known = x_;
+    x_ = *fraction_at;
+    build_bead_grid();
+    if (cp_.fluid_fraction) update_fluid_fraction();
+    x_ = std::move(known);
+    build_bead_grid();
+  } else if (have_state_) {
     build_bead_grid();
     if (cp_.fluid_fraction) update_fluid_fraction();
   }
@@ -491,6 +522,64 @@ void CoupledSolver::check_momentum() {
   }
 }
 
+// --- the concurrent scheme's parts ------------------------------------------------------------
+void CoupledSolver::learn_blocked_dofs(std::span<const double> imp) {
+  for (std::size_t i = 0; i < dof_.size(); ++i)
+    if (f_[i] != 0.0) dof_[i] = imp[i] != 0.0 ? 1.0 : 0.0;
+}
+
+// What the DEM side will report: the force it applies (f, or 0 on a blocked DOF) times
+// n_sub * dt_sub, the same product of the same doubles (dem_bridge: applied * (nsub * dt_sub)).
+std::vector<double> CoupledSolver::predicted_impulse() const {
+  std::vector<double> imp(f_.size(), 0.0);
+  for (std::size_t i = 0; i < f_.size(); ++i) imp[i] = dof_[i] == 0.0 ? 0.0 : f_[i] * dt_couple_;
+  return imp;
+}
+
+bool CoupledSolver::concurrent_possible() const {
+  if (sequential_next_) return false;
+  for (std::size_t i = 0; i < f_.size(); ++i)
+    if (f_[i] != 0.0 && dof_[i] < 0) return false;
+  return true;
+}
+
+const std::vector<double>* CoupledSolver::concurrent_fraction_positions() {
+  if (!cp_.predicted_fraction || !have_state_) return nullptr;
+  x_pred_.resize(x_.size());
+  for (std::size_t i = 0; i < x_.size(); ++i) x_pred_[i] = x_[i] + v_[i] * dt_couple_;
+  return &x_pred_;
+}
+
+void CoupledSolver::check_predicted_impulse(const std::vector<double>& predicted) const {
+  const auto imp = peer_->impulse();
+  for (std::size_t i = 0; i < predicted.size(); ++i)
+    if (imp[i] != predicted[i]) {
+      std::ostringstream m;
+      m << std::setprecision(17) << "coupler: concurrent scheme, interval " << intervals_ << " (t = " << t_
+        << " s): the DEM side applied the impulse " << imp[i] << " N s to bead " << peer_->beads()[i / 3].id
+        << " along axis " << i % 3 << ", the fluid was given the reaction of " << predicted[i]
+        << " N s (did the bead's blocked DOFs or dynamic flag change during the run?); run it with "
+           "coupling.scheme = \"sequential\"";
+      throw std::runtime_error(m.str());
+    }
+}
+
+void CoupledSolver::end_concurrent_interval(bool ran_concurrently) {
+  rep_.concurrent = ran_concurrently;
+  if (ran_concurrently) {
+    ++concurrent_intervals_;
+    build_bead_grid();  // the next interval's eps at the beads sums over the reported positions
+  } else {
+    ++fallback_intervals_;
+  }
+  const bool far = rep_.max_shift_h > cp_.concurrent_max_shift;
+  if (far != sequential_next_ && !quiet_)
+    log_ << "coupler: concurrent scheme: t = " << t_ + dt_couple_ << " s: beads moved up to " << rep_.max_shift_h
+         << " h in the interval (limit coupling.concurrent_max_shift = " << cp_.concurrent_max_shift << " h): "
+         << (far ? "the next intervals run sequentially" : "concurrent again") << "\n";
+  sequential_next_ = far;
+}
+
 const IntervalReport& CoupledSolver::advance() {
   const auto t0 = clk::now();
   rep_ = IntervalReport{};
@@ -534,6 +623,8 @@ CouplerState CoupledSolver::state() const {
   s.x_force = x_force_;
   s.eps_b = eps_b_;
   if (self_) s.self_modes = self_->state();
+  s.dof = dof_;
+  s.sequential_next = sequential_next_;
   s.tot_exchange = tot_exchange_;
   s.tot_interval = tot_interval_;
   s.tot_sph = tot_sph_;
@@ -600,6 +691,11 @@ void CoupledSolver::restore(const CouplerState& s) {
   } else if (!s.self_modes.empty()) {
     refuse("the checkpoint holds an undisturbed-velocity model state, the case has coupling.undisturbed_velocity = none");
   }
+  if (!s.dof.empty()) {
+    if (s.dof.size() != n3) refuse("the checkpoint's blocked-DOF array does not hold " + std::to_string(n) + " beads");
+    dof_ = s.dof;
+  }
+  sequential_next_ = s.sequential_next;
   tot_exchange_ = s.tot_exchange;
   tot_interval_ = s.tot_interval;
   tot_sph_ = s.tot_sph;

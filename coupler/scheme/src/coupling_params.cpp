@@ -58,6 +58,28 @@ void register_coupling_keys() {
     for (auto n : undisturbed_velocity_names) s.choices.emplace_back(n);
     k.push_back(s);
   }
+  {
+    auto s = key("coupling.scheme", T::String, "-", "sequential",
+                 "Order of an interval's two sides (docs/physics-coupling-choices.md, \"Concurrent "
+                 "scheme\"): `sequential` (YADE sub-steps the interval, then the fluid) or "
+                 "`concurrent` (both at once: the forces and their reaction are known at the "
+                 "interval's start, the fluid fraction lags one interval; an interval whose bead "
+                 "displacement exceeds concurrent_max_shift h is followed by a sequential one).");
+    for (const auto& n : coupling_scheme_names()) s.choices.push_back(n);
+    k.push_back(s);
+  }
+  {
+    auto s = key("coupling.concurrent_fraction", T::String, "-", "lagged",
+                 "Concurrent scheme: bead positions of the fluid fraction (eq. 13) during an "
+                 "interval: `lagged` (those at its start) or `predicted` (start + velocity * "
+                 "dt_couple).");
+    s.choices = {"lagged", "predicted"};
+    k.push_back(s);
+  }
+  k.push_back(key("coupling.concurrent_max_shift", T::Float, "h", "0.1",
+                  "Concurrent scheme: largest bead displacement per interval, in smoothing lengths, "
+                  "for the next interval to run concurrently; above it the next runs sequentially "
+                  "(logged).", 0, inf, true));
   k.push_back(key("coupling.eps_min", T::Float, "-", "0.3",
                   "Lower clamp of the fluid fraction eps = 1 - sum_b V_b W(x - x_b).", 0, 1, true));
   k.push_back(key("coupling.fluid_fraction", T::Bool, "-", "true",
@@ -120,6 +142,10 @@ CouplingParams CouplingParams::from_case(const sph::CaseFile& cf) {
   if (has("coupling.drag_law")) c.drag_law = cf.get_string("coupling.drag_law");
   if (has("coupling.undisturbed_velocity")) c.undisturbed_velocity = cf.get_string("coupling.undisturbed_velocity");
   check_undisturbed_velocity_name(c.undisturbed_velocity);
+  if (has("coupling.scheme")) c.scheme = cf.get_string("coupling.scheme");
+  if (has("coupling.concurrent_fraction"))
+    c.predicted_fraction = cf.get_string("coupling.concurrent_fraction") == "predicted";
+  if (has("coupling.concurrent_max_shift")) c.concurrent_max_shift = cf.get_float("coupling.concurrent_max_shift");
   if (has("coupling.eps_min")) c.eps_min = cf.get_float("coupling.eps_min");
   if (has("coupling.fluid_fraction")) c.fluid_fraction = cf.get_bool("coupling.fluid_fraction");
   if (has("coupling.fluid_fraction_form"))

@@ -42,6 +42,9 @@ struct CouplingParams {
   // Estimate of each bead's own disturbance removed from the sampled fluid velocity before the
   // drag law (undisturbed_velocity.hpp); "none": the sampled velocity as it is.
   std::string undisturbed_velocity = "none";
+  std::string scheme = "sequential";  // coupling_scheme.hpp: "sequential" | "concurrent"
+  bool predicted_fraction = false;    // concurrent: eq. 13 at x + v dt_couple instead of x
+  double concurrent_max_shift = 0.1;  // concurrent: bead displacement per interval / h limit
   double eps_min = 0.3;            // lower clamp of the fluid fraction
   bool fluid_fraction = true;      // paper eq. 13 (as fluid fraction) on the fluid particles
   bool constant_mass = true;       // fluid_fraction_form: eps in the density (true) or the masses
@@ -76,6 +79,8 @@ struct IntervalReport {
          sph_wall_s = 0, interval_wall_s = 0;
   std::size_t lost_points = 0;            // beads whose force found no fluid to act on
   double max_Re_p = 0, min_eps = 1;
+  bool concurrent = false;                // both sides stepped at once (ConcurrentScheme)
+  double max_shift_h = 0;                 // largest bead displacement over the interval / h
 };
 
 // The scheme's state at an interval boundary. With the SPH state (sph::SolverState and the
@@ -96,6 +101,8 @@ struct CouplerState {
                                                 // velocity at the bead, where f was computed
   std::vector<double> eps_b;                    // n
   std::vector<double> self_modes;               // undisturbed-velocity model state (empty: none)
+  std::vector<double> dof;                      // n*3: -1 unknown, 0 blocked, 1 free (concurrent scheme)
+  bool sequential_next = false;                 // concurrent scheme: the next interval runs sequentially
   double tot_exchange = 0, tot_interval = 0, tot_sph = 0, tot_scheme = 0, tot_bridge = 0;  // s (wall)
 };
 
@@ -122,10 +129,26 @@ class CoupledSolver {
   void record_dem_walls();
   void set_reaction(std::span<const double> impulse);
   void take_bead_states();
-  void couple_fluid();
+  // fraction_at: bead positions of the fluid fraction (n*3); null: the bead positions known now.
+  void couple_fluid(const std::vector<double>* fraction_at = nullptr);
   void step_fluid();
   void check_momentum();
   IntervalReport& report() { return rep_; }
+  // The concurrent scheme's parts. Blocked DOFs per bead component, learnt from an impulse the
+  // DEM side reported for a non-zero force; the impulse it will report for force() (f dt_couple,
+  // 0 where blocked); whether this interval may run concurrently (every component with a force
+  // known, and the last interval's displacement within concurrent_max_shift h); the bead
+  // positions for the fluid fraction while the DEM side steps (null: lagged, those at time());
+  // the reported impulse checked against the prediction (throws); counters and the fallback
+  // decision at the end of an interval.
+  void learn_blocked_dofs(std::span<const double> impulse);
+  std::vector<double> predicted_impulse() const;
+  bool concurrent_possible() const;
+  const std::vector<double>* concurrent_fraction_positions();
+  void check_predicted_impulse(const std::vector<double>& predicted) const;
+  void end_concurrent_interval(bool ran_concurrently);
+  long concurrent_intervals() const { return concurrent_intervals_; }
+  long sequential_fallbacks() const { return fallback_intervals_; }
   double time() const { return t_; }
   long intervals() const { return intervals_; }
   double dt_couple() const { return dt_couple_; }
@@ -209,6 +232,10 @@ class CoupledSolver {
   std::vector<double> reaction_;   // n*3, force per bead on the fluid this interval (per depth in 2D)
   double imp_abs_ = 0;             // sum_b |I_b| of this interval's bead impulses
   std::array<double, 3> fext_{};   // external force total on the fluid during the SPH steps
+  std::vector<double> dof_;        // n*3: -1 unknown, 0 blocked, 1 free (learnt from impulses)
+  std::vector<double> x_pred_;     // n*3, predicted positions (concurrent_fraction = predicted)
+  bool sequential_next_ = false;   // concurrent: the last interval moved a bead too far
+  long concurrent_intervals_ = 0, fallback_intervals_ = 0;
   double tsum_ = 0;                // s, time the SPH steps covered
   // kernel of the SPH engine, for eps sums
   std::function<double(double)> W_;

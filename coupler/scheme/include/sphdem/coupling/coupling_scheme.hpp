@@ -32,6 +32,22 @@ class SequentialScheme final : public CouplingScheme {
   void advance(CoupledSolver& cs) override;
 };
 
+// Both sides advance the same interval at once: the forces on the beads for [t, t + dt] come
+// from the state at t and are held constant (YADE setPermF), and the fluid's reaction is minus
+// the impulse they give, so both are known before YADE steps. The forces are sent, YADE
+// sub-steps while the fluid takes its SPH steps with that reaction and the fluid fraction of the
+// bead positions at t ("lagged") or t + v dt ("predicted"), then the coupler blocks for the bead
+// states. The impulse the DEM side reports must equal the predicted one bit for bit (blocked
+// DOFs and fixed beads are learnt in a sequential interval: one whose force has a component
+// whose blocking is not known yet runs sequentially), so the momentum balance stays exact.
+// After an interval in which a bead moved more than coupling.concurrent_max_shift h the next
+// interval runs sequentially (logged when it changes).
+class ConcurrentScheme final : public CouplingScheme {
+ public:
+  const char* name() const override { return "concurrent"; }
+  void advance(CoupledSolver& cs) override;
+};
+
 // The schemes by name; throws std::invalid_argument listing the names for an unknown one.
 std::unique_ptr<CouplingScheme> make_coupling_scheme(const std::string& name);
 const std::vector<std::string>& coupling_scheme_names();
