@@ -179,9 +179,9 @@ def one_run(sph, case, n_side, threads, steps, tmp, extra=()):
         rc, wall, cpu, rss, others = run_child(cmd, env, log_path)
         with open(log_path) as f:
             text = f.read()
-        # Exit code 4 or a signal: stopped from outside (SIGTERM/SIGINT by someone else on a shared
+        # Exit code 5 or a signal: stopped from outside (SIGTERM/SIGINT by someone else on a shared
         # machine), not a failure of the run: start it again.
-        if rc == 4 or rc < 0:
+        if rc == 5 or rc < 0:
             print(f"scaling.py: note: {case} N={n_side} threads={threads} was stopped from outside "
                   f"(exit {rc}); running it again", file=sys.stderr, flush=True)
             continue

@@ -8,10 +8,9 @@
 //   mpiexec -n P sphdem-coupler-mpi run CASE.toml ...
 // every rank steps its share of the fluid, rank 0 alone runs and talks to the DEM side and writes
 // the files (fluid snapshots gathered there), no checkpoints (docs/scaling.md, "The coupler on MPI").
-// Exit codes: 0 success, 1 bad input (case file, options, missing script, checkpoint, output
-// folder in use), 2 numerical blow-up, 3 DEM side failed (script error, crash, hang; message
-// carries the traceback / log tail), 4 other run-time failure (I/O, broken momentum balance),
-// 5 stopped by SIGINT/SIGTERM after checkpointing both sides (continue with --restart).
+// Exit codes: the table of every sphdem program (sphdem/sph/exit_codes.hpp): 3 is a failure of
+// the DEM side (the message carries the traceback / log tail), 5 stopped after checkpointing both
+// sides.
 #include <omp.h>
 #include <pthread.h>
 #include <signal.h>
@@ -32,6 +31,7 @@
 
 #include "sphdem/coupling/coupled_solver.hpp"
 #include "sphdem/sph/checkpoint.hpp"
+#include "sphdem/sph/exit_codes.hpp"
 #include "sphdem/sph/params.hpp"
 #include "sphdem/sph/progress.hpp"
 #include "sphdem/sph/runner.hpp"
@@ -118,10 +118,7 @@ int run_main(int argc, char** argv) {
   int threads = 0;
   bool quiet = false, verbose = false, no_trial = false, overwrite = false;
   std::string restart;
-  app.footer("Exit codes: 0 success, 1 bad input (case file, options, missing script, checkpoint, output folder\n"
-             "in use), 2 numerical blow-up, 3 DEM side failed (script error, crash, hang), 4 other run-time failure\n"
-             "(I/O, momentum balance), 5 stopped by SIGINT/SIGTERM after checkpointing both sides (continue with\n"
-             "--restart).");
+  app.footer(sph::exit_code_table());
   auto* run_cmd = app.add_subcommand("run", "Run a coupled case to its end time");
   run_cmd->add_option("case", case_path, "Case file (TOML)")->required();
   run_cmd->add_option("--dem", dem, "YADE script of the beads (default: [coupling].dem_script)");
@@ -206,10 +203,10 @@ int run_main(int argc, char** argv) {
     if (out_dir.empty()) out_dir = p.output_dir;
   } catch (const sph::CaseError& e) {
     std::cerr << "sphdem-coupler: error: " << e.what() << "\n";
-    return 1;
+    return sph::code(sph::ExitCode::bad_input);
   } catch (const std::exception& e) {
     std::cerr << "sphdem-coupler: error: " << case_path << ": " << e.what() << "\n";
-    return 1;
+    return sph::code(sph::ExitCode::bad_input);
   }
 
   const auto& p = sim->params();
@@ -233,7 +230,7 @@ int run_main(int argc, char** argv) {
       if (!err.empty()) throw std::runtime_error(err);
     } catch (const std::exception& e) {  // CheckpointError, OutputFolderError, unreadable script
       std::cerr << "sphdem-coupler: error: " << e.what() << "\n";
-      return 1;
+      return sph::code(sph::ExitCode::bad_input);
     }
   }
   std::unique_ptr<coupling::DemPeer> peer;
@@ -359,7 +356,7 @@ int run_main(int argc, char** argv) {
                 << " after interval " << s.intervals << ", t = " << s.time << " s"
                 << (peer ? "; YADE shut down" : "")
                 << "; no checkpoint (a run on MPI ranks writes none; output so far in " << out_dir << ")\n";
-      return 5;
+      return sph::code(sph::ExitCode::stopped);
 #endif
       // The command that continues: the same options plus --restart.
       const auto q = sph::shell_quote;
@@ -374,28 +371,28 @@ int run_main(int argc, char** argv) {
       std::cerr << "sphdem-coupler: stopped by " << (s.stopped_by_signal == SIGINT ? "SIGINT" : "SIGTERM")
                 << " after interval " << s.intervals << ", t = " << s.time << " s; checkpoint " << s.last_checkpoint
                 << (peer ? " (both sides); YADE shut down" : "") << "; continue with: " << cmd.str() << "\n";
-      return 5;
+      return sph::code(sph::ExitCode::stopped);
     }
   } catch (const sph::CaseError& e) {  // case and DEM script disagree (dimension, bead size)
     std::cerr << "sphdem-coupler: error: " << e.what() << "\n";
-    return 1;
+    return sph::code(sph::ExitCode::bad_input);
   } catch (const sph::CheckpointError& e) {  // the DEM side does not fit the checkpoint
     std::cerr << "sphdem-coupler: error: " << e.what() << "\n";
-    return 1;
+    return sph::code(sph::ExitCode::bad_input);
   } catch (const sph::OutputFolderError& e) {
     std::cerr << "sphdem-coupler: error: " << e.what() << "\n";
-    return 1;
+    return sph::code(sph::ExitCode::bad_input);
   } catch (const coupling::DemSideError& e) {
     std::cerr << "sphdem-coupler: error: DEM side failed (" << e.cause() << "): " << e.what() << "\n";
     if (!e.log_tail().empty() && std::string(e.what()).find(e.log_tail()) == std::string::npos)
       std::cerr << "--- last lines of " << out_dir << "/dem_bridge.log ---\n" << e.log_tail() << "\n";
-    return 3;
+    return sph::code(sph::ExitCode::peer_failed);
   } catch (const sph::BlowUp& e) {
     std::cerr << "sphdem-coupler: error: the fluid blew up: " << e.what() << "\n";
-    return 2;
+    return sph::code(sph::ExitCode::blow_up);
   } catch (const std::exception& e) {
     std::cerr << "sphdem-coupler: error: " << e.what() << "\n";
-    return 4;
+    return sph::code(sph::ExitCode::runtime_failure);
   }
   return 0;
 }

@@ -14,16 +14,12 @@
 
 #include "sphdem/sph/case_file.hpp"
 #include "sphdem/sph/checkpoint.hpp"
+#include "sphdem/sph/exit_codes.hpp"
 #include "sphdem/sph/progress.hpp"
 #include "sphdem/sph/runner.hpp"
 #include "sphdem/sph/simulation.hpp"
 
 namespace sphdem::sph::cli {
-
-inline constexpr const char* kExitCodes =
-    "Exit codes: 0 success, 1 bad input (case file, options, checkpoint, output folder in use),\n"
-    "2 numerical blow-up (the last good state is saved as a snapshot), 3 I/O or other run-time\n"
-    "failure, 4 stopped by SIGINT/SIGTERM after writing a checkpoint (continue with --restart).";
 
 struct RunArgs {
   std::string case_path, out_dir, restart;
@@ -112,13 +108,13 @@ inline std::string continue_command(const std::string& program, const RunArgs& a
   return cmd.str();
 }
 
-// Exit code of an error of the run: 1 bad input, 2 blow-up, 3 I/O or other run-time failure.
+// Exit code of an error of the run (exit_codes.hpp): bad input, blow-up, else a run-time failure.
 inline int exit_code_of(const std::exception& e) {
-  if (dynamic_cast<const BlowUp*>(&e)) return 2;
+  if (dynamic_cast<const BlowUp*>(&e)) return code(ExitCode::blow_up);
   if (dynamic_cast<const CheckpointError*>(&e) || dynamic_cast<const OutputFolderError*>(&e) ||
       dynamic_cast<const CaseError*>(&e))
-    return 1;
-  return 3;
+    return code(ExitCode::bad_input);
+  return code(ExitCode::runtime_failure);
 }
 
 }  // namespace sphdem::sph::cli

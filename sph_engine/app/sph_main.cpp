@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
   wait_policy_reexec(argv);  // first: libgomp reads its spin count when loaded (threads.hpp)
   CLI::App app{"sph: weakly compressible SPH fluid engine of sphdem"};
   app.require_subcommand(1);
-  app.footer(cli::kExitCodes);
+  app.footer(exit_code_table());
   cli::RunArgs a;
   bool markdown = false;
   auto* run_cmd = cli::add_run_command(app, a);
@@ -60,10 +60,10 @@ int main(int argc, char** argv) {
     }
   } catch (const CaseError& e) {
     std::cerr << "sph: error: " << e.what() << "\n";
-    return 1;
+    return code(ExitCode::bad_input);
   } catch (const std::exception& e) {
     std::cerr << "sph: error: " << a.case_path << ": " << e.what() << "\n";
-    return 1;
+    return code(ExitCode::bad_input);
   }
   try {
     cli::apply_run_args(opt, a);
@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
       std::cerr << "sph: stopped by " << (s.stopped_by_signal == SIGINT ? "SIGINT" : "SIGTERM") << " at step "
                 << s.steps << ", t = " << s.time << " s; checkpoint " << s.last_checkpoint
                 << "; continue with: " << cli::continue_command("sph run", a) << "\n";
-      return 4;
+      return code(ExitCode::stopped);
     }
   } catch (const std::exception& e) {
     std::cerr << "sph: error: " << e.what() << "\n";

@@ -55,7 +55,7 @@ std::string first_error_world(const std::string& local) {
 int run_main(int argc, char** argv) {
   CLI::App app{"sph-mpi: the SPH fluid engine of sphdem split over MPI ranks"};
   app.require_subcommand(1);
-  app.footer(cli::kExitCodes);
+  app.footer(exit_code_table());
   cli::RunArgs a;
   auto* run_cmd = cli::add_run_command(app, a);
   std::string decomposition = "rcb";
@@ -89,7 +89,7 @@ int run_main(int argc, char** argv) {
   }
   if (const std::string m = first_error_world(err); !m.empty()) {
     if (g_rank == 0) std::cerr << "sph-mpi: error: " << m << "\n";
-    return 1;
+    return code(ExitCode::bad_input);
   }
   RunOptions opt;
   try {
@@ -99,7 +99,7 @@ int run_main(int argc, char** argv) {
   }
   if (const std::string m = first_error_world(err); !m.empty()) {
     if (g_rank == 0) std::cerr << "sph-mpi: error: " << m << "\n";
-    return 1;
+    return code(ExitCode::bad_input);
   }
 
   // The solver: collective; its checks of the case fail alike on every rank, but in the middle
@@ -128,7 +128,7 @@ int run_main(int argc, char** argv) {
                   << "; continue with (on any number of ranks): "
                   << cli::continue_command("mpirun -np " + std::to_string(g_size) + " sph-mpi run", a) << "\n";
       }
-      return 4;
+      return code(ExitCode::stopped);
     }
   } catch (const std::exception& e) {
     const int code = cli::exit_code_of(e);
@@ -151,9 +151,9 @@ int main(int argc, char** argv) {
   try {
     code = run_main(argc, argv);
   } catch (const std::exception& e) {
-    if (g_size > 1) abort_all(e.what(), 3);
+    if (g_size > 1) abort_all(e.what(), sphdem::sph::code(ExitCode::runtime_failure));
     std::cerr << "sph-mpi: error: " << e.what() << "\n";
-    code = 3;
+    code = sphdem::sph::code(ExitCode::runtime_failure);
   }
   MPI_Finalize();
   return code;

@@ -44,7 +44,7 @@ def main():
            ["periodic axis 0 must be at least three kernel supports"], once=False)
     with open(w("a_file"), "w") as f:
         f.write("not a folder\n")
-    expect("output folder below a file", mpi2 + c.cavity(os.path.join(w("a_file"), "out"), 0.15), 3,
+    expect("output folder below a file", mpi2 + c.cavity(os.path.join(w("a_file"), "out"), 0.15), 4,
            ["cannot create output folder", "Not a directory"])
 
     good = w("good")

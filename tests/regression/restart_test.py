@@ -6,7 +6,7 @@ and "Run folder"). One mode per CTest test:
                snapshot after the checkpoint and the index equal bit for bit, for two schemes;
                the restart goes into a copy of the run folder (it holds the later snapshots,
                which the restart removes and rewrites) and into a fresh folder
-  sigterm      SIGTERM, then SIGINT at arbitrary steps: exit 4, a checkpoint, a new run refused,
+  sigterm      SIGTERM, then SIGINT at arbitrary steps: exit 5, a checkpoint, a new run refused,
                --restart continues; the end result equals an uninterrupted run bit for bit
   kill9        kill -9 right after a random number of new snapshots (seeded: default seed
                printed, --seed N to vary; moments are events, not clock times): every .h5 and .xdmf
@@ -14,12 +14,12 @@ and "Run folder"). One mode per CTest test:
                from its newest checkpoint (or afresh without one); the end result equals an
                uninterrupted run bit for bit
   full_disk    a file-size limit (ulimit -f) below the checkpoint size, then below the
-               snapshot size: exit 3 naming the file and the error, no temporary left, the last
+               snapshot size: exit 4 naming the file and the error, no temporary left, the last
                checkpoint intact and usable
   enospc       a real full disk: a 2 MB tmpfs in a private mount namespace (unshare; skipped
                when namespaces are not allowed)
   unwritable   --out below a regular file; a run folder the user cannot write (as root the
-               program runs as nobody via setpriv): exit 3 naming the error, checkpoint intact
+               program runs as nobody via setpriv): exit 4 naming the error, checkpoint intact
   blowup       a blown-up step: exit 2 naming step, particle and field; the state before the
                failing step is a snapshot in the index, labelled, finite, of the previous step
   folders      a new run removes an earlier run's files of its name and keeps other files;
@@ -162,20 +162,20 @@ def mode_sigterm():
     end = 2.0
     sph(ref, *args, end=end, check=0)
     rc, _, se = interrupt(out, args, end, signal.SIGTERM, 3)
-    if rc != 4 or "stopped by SIGTERM" not in se or "--restart" not in se:
+    if rc != 5 or "stopped by SIGTERM" not in se or "--restart" not in se:
         fail(f"SIGTERM: exit {rc}, stderr {se!r}")
     ck = checkpoints(out)
     if len(ck) != 1:
         fail(f"SIGTERM left checkpoints {ck}")
-    print(f"SIGTERM: exit 4, checkpoint {os.path.basename(ck[0])}; {check_readable(out)[0]} HDF5 files readable")
+    print(f"SIGTERM: exit 5, checkpoint {os.path.basename(ck[0])}; {check_readable(out)[0]} HDF5 files readable")
     p = sph(out, *args, end=end, check=1)
     if "unfinished run" not in p.stderr or "--restart" not in p.stderr or "--overwrite" not in p.stderr:
         fail(f"a new run into the interrupted folder: {p.stderr!r}")
     rc, _, se = interrupt(out, args + ["--restart"], end, signal.SIGINT, len(snapshot_files(out)) + 3)
-    if rc != 4 or "stopped by SIGINT" not in se:
+    if rc != 5 or "stopped by SIGINT" not in se:
         fail(f"SIGINT after a restart: exit {rc}, stderr {se!r}")
     ck2 = checkpoints(out)
-    print(f"SIGINT after the restart: exit 4, checkpoints {[os.path.basename(c) for c in ck2]}")
+    print(f"SIGINT after the restart: exit 5, checkpoints {[os.path.basename(c) for c in ck2]}")
     sph(out, *args, "--restart", end=end, check=0)
     n = same_run(ref, out)
     print(f"restarted twice: the index and all {n} snapshots equal the uninterrupted run bit for bit")
@@ -250,7 +250,7 @@ def mode_full_disk():
     # checkpoints, a snapshot (t = 0.25 s).
     for limit, what, extra in (((snap + cks) // 2, "checkpoint", []),
                                (snap // 2, "snapshot", ["--set", "output.checkpoint_interval_steps=0"])):
-        p = sph(out, *args, *extra, "--restart", ck, end=0.4, preexec=size_limited(limit), check=3)
+        p = sph(out, *args, *extra, "--restart", ck, end=0.4, preexec=size_limited(limit), check=4)
         m = p.stderr
         if f"writing {what}" not in m or "File too large" not in m or "intact" not in m:
             fail(f"file-size limit {limit} B: the error does not name the {what} and the cause:\n{m}")
@@ -258,7 +258,7 @@ def mode_full_disk():
             fail("a temporary was left behind")
         if sha(ck) != good:
             fail(f"{ck} changed")
-        print(f"limit {limit} B: exit 3: {m.strip().splitlines()[-1]}")
+        print(f"limit {limit} B: exit 4: {m.strip().splitlines()[-1]}")
     sph(os.path.join(WORK, "after"), *args, "--restart", ck, end=0.3, check=0)
     print(f"the checkpoint {os.path.basename(ck)} is intact and restarts")
 
@@ -278,10 +278,10 @@ def mode_enospc(inner):
         out = os.path.join(disk, "run")
         args = BASE + ["--set", "output.interval=0.01", "--set", "output.checkpoint_interval_steps=10",
                        "--set", "output.checkpoint_keep=1"]
-        p = sph(out, *args, end=1.0, check=3)
+        p = sph(out, *args, end=1.0, check=4)
         if "No space left on device" not in p.stderr or "intact" not in p.stderr:
             fail(f"full disk: {p.stderr!r}")
-        print(f"2 MB tmpfs: exit 3 after {len(snapshot_files(out))} snapshots: {p.stderr.strip()}")
+        print(f"2 MB tmpfs: exit 4 after {len(snapshot_files(out))} snapshots: {p.stderr.strip()}")
         ck = checkpoints(out)
         if not ck:
             fail("no checkpoint survived")
@@ -299,10 +299,10 @@ def mode_unwritable():
     rm(WORK)
     os.makedirs(WORK)
     open(f, "w").write("x")
-    p = sph(os.path.join(f, "run"), *BASE, end=0.05, check=3)
+    p = sph(os.path.join(f, "run"), *BASE, end=0.05, check=4)
     if "cannot create output folder" not in p.stderr or f not in p.stderr:
         fail(f"--out below a file: {p.stderr!r}")
-    print(f"--out below a file: exit 3: {p.stderr.strip()}")
+    print(f"--out below a file: exit 4: {p.stderr.strip()}")
     out = os.path.join(WORK, "run")
     args = BASE + ["--set", "output.checkpoint_interval_steps=50"]
     sph(out, *args, end=0.1, check=0)
@@ -324,7 +324,7 @@ def mode_unwritable():
         os.chmod(out, 0o555)
         os.chmod(os.path.join(out, "checkpoints"), 0o555)
     try:
-        p = sph(out, *args, "--restart", ck, end=0.3, prefix=prefix, check=3)
+        p = sph(out, *args, "--restart", ck, end=0.3, prefix=prefix, check=4)
     finally:
         os.chmod(out, 0o755)
         os.chmod(os.path.join(out, "checkpoints"), 0o755)
@@ -332,7 +332,7 @@ def mode_unwritable():
         fail(f"unwritable folder: {p.stderr!r}")
     if sha(ck) != good:
         fail(f"{ck} changed")
-    print(f"unwritable folder: exit 3: {p.stderr.strip()}")
+    print(f"unwritable folder: exit 4: {p.stderr.strip()}")
     sph(out, *args, "--restart", ck, end=0.3, check=0)
     print("the checkpoint is intact and restarts once the folder is writable")
 
@@ -384,7 +384,7 @@ def mode_folders():
     print(f"new run: removed the earlier run's index and {n_old} snapshots, kept other_00000001.h5 and notes.txt")
     # An unfinished run (stopped by SIGTERM) is refused, its files untouched; --overwrite replaces it.
     rc, _, _ = interrupt(out, ["--set", "output.start=0", "--set", "output.interval=0.1"], 3.0, signal.SIGTERM, 3)
-    if rc != 4:
+    if rc != 5:
         fail(f"SIGTERM: exit {rc}")
     before = sorted(os.listdir(out)), checkpoints(out)
     p = sph(out, *BASE, end=0.1, check=1)
