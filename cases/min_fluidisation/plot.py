@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Figure of the minimum-fluidisation sweep (README): superficial velocity against the imposed
 pressure gradient over the bed's buoyant weight, measured (filled: bed on the floor, open: bed
-lifted), Ergun (1952) at the bed's eps, and the held-bed model of the coupler's drag update.
+lifted), Ergun (1952) at the bed's eps, and the held-bed model of the coupler's drag update before its a_o
+had the contact acceleration (coupling.drag_other_acceleration = false).
 
   plot.py SWEEP_CSV FIGURE.png
 """
@@ -25,7 +26,7 @@ fig, ax = plt.subplots(figsize=(6, 4.2))
 ax.plot(r, [sweep.ergun_u(x * gw) * 1e3 for x in r], "k-", label="Ergun (1952), ε = 1 − π/6")
 rh = r[r <= 1.0]
 ax.plot(rh, [sweep.held_bed_u(x * gw, dt) * 1e3 for x in rh], "C1--",
-        label=f"drag update with the bed held (a_o without contacts, Δt = {dt * 1e3:.2f} ms)")
+        label=f"before the fix: a_o without contacts (held-bed model, Δt = {dt * 1e3:.2f} ms)")
 ax.axvline(1.0, color="0.5", lw=0.7)
 ax.axhline(sweep.ergun_u(gw) * 1e3, color="0.5", lw=0.7, ls=":")
 for q in rows:

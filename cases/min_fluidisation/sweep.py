@@ -162,6 +162,9 @@ def main():
     ap.add_argument("--expect-umf", type=float,
                     help="fail unless the run at G = G_w gives U within this [%%] of Ergun's U_mf, the runs "
                          "below G_w keep the bed on the floor and those above lift it")
+    ap.add_argument("--expect-ergun", type=float,
+                    help="fail unless each run below G_w (the bed held by its floor) gives U within this [%%] "
+                         "of Ergun's U at its G, and keeps the bed on the floor")
     ap.add_argument("--csv")
     a = ap.parse_args()
     ok = True
@@ -197,6 +200,13 @@ def main():
                 ok = False
             if ratio > 1.0 and not res["lifted"]:
                 print(f"FAIL: G/G_w = {ratio}: the bed did not lift above its weight")
+                ok = False
+        if a.expect_ergun is not None and ratio < 1.0:
+            if not abs(res["err"]) <= a.expect_ergun / 100:
+                print(f"FAIL: G/G_w = {ratio}: U is {100 * res['err']:+.3f} % from Ergun's, tolerance {a.expect_ergun} %")
+                ok = False
+            if res["lifted"]:
+                print(f"FAIL: G/G_w = {ratio}: the bed lifted below its weight")
                 ok = False
         if a.csv:
             new = not os.path.exists(a.csv)

@@ -88,3 +88,11 @@ set_tests_properties(min_fluidisation_weight_balance PROPERTIES LABELS validatio
 add_test(NAME porous_block_flow_against_drag_law
   COMMAND sh -c "$<TARGET_FILE:sphdem-coupler> run ${PROJECT_SOURCE_DIR}/cases/porous_block/porous_block_flow.toml --quiet --overwrite --threads 1 --out ${CMAKE_CURRENT_BINARY_DIR}/porous_block_flow && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/cases/porous_block/check.py ${CMAKE_CURRENT_BINARY_DIR}/porous_block_flow --expect-within 6")
 set_tests_properties(porous_block_flow_against_drag_law PROPERTIES LABELS "integration;validation" TIMEOUT 300)
+# The same reduced bed held by its floor at 0.8 G_w: the flow through it against Ergun at that G.
+# The semi-implicit drag's a_o with the contact acceleration of the previous interval
+# (coupling.drag_other_acceleration, on by default): measured -0.78 %; with gravity and buoyancy
+# only (the update before the fix) -4.72 %. Tolerance 2 %. About 40 s wall on the loaded machine.
+add_test(NAME min_fluidisation_held_bed_ergun
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/cases/min_fluidisation/sweep.py --exe $<TARGET_FILE:sphdem-coupler>
+          --n 10 --m 7 --ratios 0.8 --out ${CMAKE_CURRENT_BINARY_DIR}/min_fluidisation_held --expect-ergun 2)
+set_tests_properties(min_fluidisation_held_bed_ergun PROPERTIES LABELS validation TIMEOUT 180)

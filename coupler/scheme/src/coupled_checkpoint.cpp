@@ -159,6 +159,10 @@ void read_coupler_group(const std::string& path, CoupledRestart& r) {
   // The concurrent scheme's state (checkpoints written before it existed have none: all unknown).
   if (H5Lexists(g.id, "dof_state", H5P_DEFAULT) > 0) c.dof = R.ds<double>("dof_state", H5T_NATIVE_DOUBLE, n, 3);
   if (H5Aexists(g.id, "sequential_next") > 0) c.sequential_next = R.l("sequential_next") != 0;
+  // The beads' non-coupling acceleration of the last interval (the drag's a_o; absent in
+  // checkpoints written before it existed: zeros).
+  if (H5Lexists(g.id, "other_acceleration", H5P_DEFAULT) > 0)
+    c.a_other = R.ds<double>("other_acceleration", H5T_NATIVE_DOUBLE, n, 3);
   const long nxf = R.l("force_positions");  // 0 before the first interval
   c.x_force = R.ds<double>("force_position", H5T_NATIVE_DOUBLE, nxf > 0 ? n : 0, 3);
   const long ni = R.l("bead_snapshots");
@@ -308,6 +312,8 @@ bool write_coupler_group(hid_t file, const CouplerState& s, const CoupledRunOpti
   if (!s.dof.empty())
     ok = ok && write_ds(g.id, "dof_state", H5T_NATIVE_DOUBLE, s.dof.data(), n, 3, "-",
                         "per bead component: -1 unknown, 0 blocked, 1 free (learnt from the DEM side's impulses)");
+  ok = ok && write_ds(g.id, "other_acceleration", H5T_NATIVE_DOUBLE, s.a_other.data(), s.a_other.empty() ? 0 : n, 3,
+                      "m/s^2", "per bead: acceleration from the DEM side's own forces (contacts) over the last interval");
   if (ns > 0)
     ok = ok && write_ds(g.id, "undisturbed_velocity_modes", H5T_NATIVE_DOUBLE, s.self_modes.data(), n,
                         static_cast<int>(ns), "-",

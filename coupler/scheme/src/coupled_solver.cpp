@@ -91,6 +91,7 @@ CoupledSolver::CoupledSolver(sph::Simulation& sim, DemPeer* peer, CouplingParams
     eps_b_.assign(n, 1.0);
     dof_.assign(3 * n, -1.0);
     u_self_.assign(3 * n, 0.0);
+    a_other_.assign(3 * n, 0.0);
     slip_.assign(n, 0.0);
     if (cp_.undisturbed_velocity != "none") {
       FilteredOseenSetup su;
@@ -359,7 +360,11 @@ void CoupledSolver::compute_bead_forces() {
         for (int k = 0; k < nd; ++k) gp[k] = s.grad_p[k];
         Fb = buoyancy_pressure_gradient(vol_[b], gp);
       }
-      for (int k = 0; k < nd; ++k) ao[k] = cp_.bead_gravity[k] + Fb[k] / m;
+      // a_o: every force on the bead over the interval but the drag, held at its latest estimate;
+      // the DEM side's own (contacts) from the last interval (held bed: F_d -> gamma (u - v)).
+      const double* ac = &a_other_[3 * b];
+      for (int k = 0; k < nd; ++k)
+        ao[k] = cp_.bead_gravity[k] + Fb[k] / m + (cp_.drag_other_acceleration ? ac[k] : 0.0);
       const auto Fd = semi_implicit_drag_force(m, r.gamma, u, v0, ao, dt);
       for (int k = 0; k < nd; ++k) F[k] = Fd[k] + Fb[k];
     }
@@ -432,6 +437,21 @@ void CoupledSolver::take_bead_states() {
       m2 = std::max(m2, r2);
     }
     rep_.max_shift_h = std::sqrt(m2) / p.h;
+  }
+  // The beads' acceleration from the DEM side's own forces over this interval: the velocity
+  // change less the fluid impulse the DEM side reports it applied and the gravity it applies
+  // (needs the velocity at the start, known once the DEM side has reported a state).
+  {
+    const auto vn = peer_->velocity();
+    const auto imp = peer_->impulse();
+    const auto& beads = peer_->beads();
+    for (std::size_t b = 0; b < n; ++b) {
+      const double im = 1.0 / (beads[b].mass * dt_couple_);
+      for (int k = 0; k < 3; ++k)
+        a_other_[3 * b + k] = have_state_ && k < dim_
+                                  ? (vn[3 * b + k] - v_[3 * b + k]) / dt_couple_ - imp[3 * b + k] * im - cp_.bead_gravity[k]
+                                  : 0.0;
+    }
   }
   std::copy(peer_->position().begin(), peer_->position().end(), x_.begin());
   std::copy(peer_->velocity().begin(), peer_->velocity().end(), v_.begin());
@@ -625,6 +645,7 @@ CouplerState CoupledSolver::state() const {
   if (self_) s.self_modes = self_->state();
   s.dof = dof_;
   s.sequential_next = sequential_next_;
+  s.a_other = a_other_;
   s.tot_exchange = tot_exchange_;
   s.tot_interval = tot_interval_;
   s.tot_sph = tot_sph_;
@@ -665,7 +686,7 @@ void CoupledSolver::restore(const CouplerState& s) {
   }
   const std::size_t n3 = 3 * n;
   if (s.x.size() != n3 || s.v.size() != n3 || s.f.size() != n3 || s.u_b.size() != n3 || s.eps_b.size() != n ||
-      (s.x_force.size() != n3 && !s.x_force.empty()))
+      (s.x_force.size() != n3 && !s.x_force.empty()) || (s.a_other.size() != n3 && !s.a_other.empty()))
     refuse("the checkpoint's bead arrays do not hold " + std::to_string(n) + " beads");
   t_ = s.time;
   intervals_ = s.intervals;
@@ -682,6 +703,8 @@ void CoupledSolver::restore(const CouplerState& s) {
   u_b_ = s.u_b;
   x_force_ = s.x_force;
   eps_b_ = s.eps_b;
+  if (s.a_other.empty()) a_other_.assign(n3, 0.0);  // a checkpoint from before the contact term
+  else a_other_ = s.a_other;
   if (self_) {
     if (s.self_modes.size() != self_->state().size())
       refuse("the checkpoint holds " + std::to_string(s.self_modes.size()) + " undisturbed-velocity model values, the case (" +

@@ -116,6 +116,13 @@ void register_coupling_keys() {
                   "semi-implicit drag uses it in a_o. Differs from the fluid's only in tests "
                   "(e.g. a fluid without gravity and beads under (1 - rho_f/rho_p) g, "
                   "benchmarks/settling_sweep.py)."));
+  k.push_back(key("coupling.drag_other_acceleration", T::Bool, "-", "true",
+                  "The semi-implicit drag's a_o (the forces held over the interval besides the drag) "
+                  "includes each bead's acceleration from the DEM side's own forces (contacts, "
+                  "walls) over the previous interval, (v_end - v_start)/dt - I_fluid/(m dt) - "
+                  "bead_gravity, so a bed that contacts hold at rest gets the drag gamma (u - v) "
+                  "(cases/min_fluidisation); false: gravity and buoyancy only (before issue 17's "
+                  "fix: such a bed got the drag of a falling bead)."));
   k.push_back(key("coupling.series_interval", T::Float, "s", "every interval",
                   "Simulated time between rows of timeseries.csv.", 0, inf));
   k.push_back(key("coupling.dem_threads", T::Int, "-", "1", "OMP_NUM_THREADS of YADE.", 1, 64));
@@ -155,6 +162,8 @@ CouplingParams CouplingParams::from_case(const sph::CaseFile& cf) {
   if (has("coupling.sph_dt_safety")) c.sph_dt_safety = cf.get_float("coupling.sph_dt_safety");
   if (has("coupling.dem_dt_safety")) c.dem_dt_safety = cf.get_float("coupling.dem_dt_safety");
   if (has("coupling.slab_thickness")) c.slab_thickness = cf.get_float("coupling.slab_thickness");
+  if (has("coupling.drag_other_acceleration"))
+    c.drag_other_acceleration = cf.get_bool("coupling.drag_other_acceleration");
   if (has("coupling.series_interval")) c.series_interval = cf.get_float("coupling.series_interval");
   if (has("coupling.dem_threads")) c.dem_threads = static_cast<int>(cf.get_int("coupling.dem_threads"));
   if (has("coupling.dem_step_timeout")) c.dem_step_timeout = cf.get_float("coupling.dem_step_timeout");

@@ -4,8 +4,9 @@
 //   1. sample the fluid at the bead positions (kernel-average velocity, grad p, density),
 //      fluid fraction at the beads eps_b = 1 - sum_b' V_b' W(x_b - x_b'), clamped to eps_min;
 //   2. drag coefficient gamma from the case's drag law, Re_p from the slip;
-//   3. fluid force per bead = semi-implicit drag (a_o = gravity + buoyancy/m) + buoyancy
-//      -V grad p (buoyancy only with gravity on);
+//   3. fluid force per bead = semi-implicit drag (a_o = gravity + buoyancy/m + the bead's
+//      other acceleration of the previous interval: contacts, walls, measured from the DEM
+//      side's velocity change) + buoyancy -V grad p (buoyancy only with gravity on);
 //   4. the DEM peer advances n_sub DEM steps with that force held constant;
 //   5. reaction: -impulse/dt_couple as reported by the DEM side, scattered onto the fluid
 //      (paper eq. 11) after clear_external_forces, fluid fraction at the fluid particles
@@ -63,6 +64,11 @@ struct CouplingParams {
   // Gravity the DEM side applies to the beads (SPHDEM_GRAVITY) and the semi-implicit drag's a_o
   // uses; coupling.bead_gravity, default body_force.gravity.
   std::array<double, 3> bead_gravity{};
+  // The semi-implicit drag's a_o includes each bead's acceleration from the DEM side's own forces
+  // (contacts, walls, damping) over the previous interval: (v_end - v_start)/dt - I_fluid/(m dt)
+  // - bead_gravity. false: a_o = bead_gravity + buoyancy/m only (before the fix; a bed that
+  // contacts hold at rest then gets the drag of a falling bead, cases/min_fluidisation).
+  bool drag_other_acceleration = true;
 
   static CouplingParams from_case(const sph::CaseFile& cf);
 };
@@ -103,6 +109,8 @@ struct CouplerState {
   std::vector<double> self_modes;               // undisturbed-velocity model state (empty: none)
   std::vector<double> dof;                      // n*3: -1 unknown, 0 blocked, 1 free (concurrent scheme)
   bool sequential_next = false;                 // concurrent scheme: the next interval runs sequentially
+  std::vector<double> a_other;                  // n*3 [m/s^2], the beads' non-coupling acceleration
+                                                // of the last interval (empty: zeros)
   double tot_exchange = 0, tot_interval = 0, tot_sph = 0, tot_scheme = 0, tot_bridge = 0;  // s (wall)
 };
 
@@ -171,6 +179,11 @@ class CoupledSolver {
   const std::vector<double>& bead_fluid_velocity() const { return u_b_; }
   // The bead's own disturbance removed from the sampled velocity (n*3; zeros with "none").
   const std::vector<double>& bead_self_velocity() const { return u_self_; }
+  // Each bead's acceleration from the DEM side's own forces (contacts, walls) over the last
+  // interval, (v_end - v_start)/dt - I_fluid/(m dt) - bead_gravity (n*3, m/s^2): the part of the
+  // semi-implicit drag's a_o beyond gravity and buoyancy (measured also when
+  // coupling.drag_other_acceleration is off; zeros before the DEM side's first two reports).
+  const std::vector<double>& bead_other_acceleration() const { return a_other_; }
   // The undisturbed-velocity model (null with "none"). Exposed for tests and tools.
   const FilteredOseenModes* self_model() const { return self_.get(); }
   std::vector<double> bead_radius() const;
@@ -227,6 +240,7 @@ class CoupledSolver {
   std::vector<double> x_force_;  // positions where the last force was computed
   std::unique_ptr<FilteredOseenModes> self_;  // undisturbed-velocity model, null: none
   std::vector<double> u_self_, slip_;         // n*3 own disturbance, n slip speed of the last force
+  std::vector<double> a_other_;               // n*3 non-coupling acceleration of the last interval
   IntervalReport rep_;
   std::unique_ptr<CouplingScheme> scheme_;
   std::vector<double> reaction_;   // n*3, force per bead on the fluid this interval (per depth in 2D)
