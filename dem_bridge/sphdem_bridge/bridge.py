@@ -211,14 +211,40 @@ def _coupled_radius(O, i, b, Sphere):
     return (3.0 * m / (4.0 * np.pi * rho.pop())) ** (1.0 / 3.0)
 
 
-def run(bead_ids, dim=3, dt_crit=None):
+DEFAULT_MAX_BEADS = 100000
+
+
+class DynamicSetError(RuntimeError):
+    """A change of a dynamic coupled set the bridge cannot couple (a body that is not a sphere or
+    a clump of spheres chosen to join, more beads than max_beads)."""
+
+
+def _joins_by_default(b):
+    """dynamic=True: an appended body joins when it is a dynamic sphere that is not a clump
+    member, or a clump (of spheres; checked when it joins)."""
+    if not b.dynamic or b.isClumpMember:
+        return False
+    name = type(b.shape).__name__
+    return name in ("Sphere", "Clump")
+
+
+def run(bead_ids=(), dim=3, dt_crit=None, dynamic=False, max_beads=None):
     """Hands control to the coupler until it says BYE.
 
     bead_ids: YADE ids of the bodies the fluid acts on (order = coupler's order): spheres, or
         clumps of spheres (O.bodies.appendClumped; the clump's id), which couple as one sphere of
-        the clump's volume-equivalent diameter at its centre of mass.
+        the clump's volume-equivalent diameter at its centre of mass. May be empty with dynamic.
     dim: 2 holds the beads in the x-y plane (z = 0, blockedDOFs 'zXY'); 3 leaves them free.
     dt_crit: DEM critical time step [s]; None uses utils.PWaveTimeStep().
+    dynamic: False (default): the set is fixed at the handshake; any change to a coupled bead is
+        an error (CoupledSetChanged). True: bodies the script appends join the set at the end of
+        the interval in which they were appended (dynamic spheres that are not clump members, and
+        clumps of spheres; other bodies stay uncoupled, noted once per shape in the log), and
+        coupled beads the script erases leave it. A function body -> bool instead of True chooses
+        which appended bodies join (a chosen body that is not a sphere or a clump of spheres is
+        an error). docs/writing-a-yade-script.md, "Dynamic bead sets".
+    max_beads: dynamic only: the most beads the set may hold at once (the shared arrays are sized
+        for it at the handshake, 144 bytes a bead); default 100000. More is an error naming it.
     """
     link = _connect_from_env()
     if link is None:
@@ -227,7 +253,20 @@ def run(bead_ids, dim=3, dt_crit=None):
         raise RuntimeError("sphdem_bridge.run called twice")
     link.running = True
     try:
-        _serve(link, list(bead_ids), int(dim), dt_crit)
+        if dynamic is True:
+            select = _joins_by_default
+        elif dynamic is False or dynamic is None:
+            select = None
+        elif callable(dynamic):
+            select = dynamic
+        else:
+            raise TypeError(f"bridge.run: dynamic must be True, False or a function body -> bool, got {dynamic!r}")
+        if max_beads is not None and select is None:
+            raise ValueError("bridge.run: max_beads is for dynamic sets only (dynamic=True)")
+        cap = DEFAULT_MAX_BEADS if max_beads is None else int(max_beads)
+        if select is not None and not 0 < cap < 2 ** 31:
+            raise ValueError(f"bridge.run: max_beads must be a positive count, got {max_beads!r}")
+        _serve(link, list(bead_ids), int(dim), dt_crit, select, cap)
     except CouplerGone:
         raise
     except BaseException as e:
@@ -235,7 +274,7 @@ def run(bead_ids, dim=3, dt_crit=None):
         # calling run()) in front, so the coupler's message says where the bad call is.
         caller = traceback.format_list(traceback.extract_stack(sys._getframe(1)))
         tb = traceback.format_exception(e)
-        if isinstance(e, CoupledSetChanged):
+        if isinstance(e, (CoupledSetChanged, DynamicSetError)):
             # The script's own doing, not the bridge's: its call of run(), then the message
             # (the bridge's frames would say nothing).
             tb = [tb[0]] + traceback.format_exception_only(e)
@@ -246,25 +285,45 @@ def run(bead_ids, dim=3, dt_crit=None):
         link.ctx.term()
 
 
-def _serve(link, ids, dim, dt_crit):
+def _prepare_2d(Vector3, b):
+    s = b.state
+    s.blockedDOFs = "zXY"  # motion in x-y, rotation about z only
+    s.pos = Vector3(s.pos[0], s.pos[1], 0.0)
+    s.vel = Vector3(s.vel[0], s.vel[1], 0.0)
+    s.angVel = Vector3(0.0, 0.0, s.angVel[2])
+
+
+def _force_mask(b):
+    # Force components the integrator will actually apply (blocked DOFs and non-dynamic bodies
+    # ignore forces), so the reported impulse is the one the beads really received.
+    return [0.0 if (not b.dynamic or c in b.state.blockedDOFs) else 1.0 for c in "xyz"]
+
+
+def _serve(link, ids, dim, dt_crit, select=None, capacity=0):
     O, utils = _yade()
     from yade import Vector3
     from yade.wrapper import Sphere
+    dynamic = select is not None
     if dim not in (2, 3):
         raise ValueError(f"dim must be 2 or 3, got {dim}")
-    if not ids:
-        raise ValueError("bead_ids is empty")
+    if not ids and not dynamic:
+        raise ValueError("bead_ids is empty (an empty set that grows needs dynamic=True)")
     if link.coupler_version != P.VERSION:
         sys.stderr.write(f"sphdem_bridge: coupler speaks protocol v{link.coupler_version}, "
                          f"bridge v{P.VERSION}\n")
-    n = len(ids)
     restore = os.environ.get("SPHDEM_RESTORE", "")
     saved = None
     if restore:
         # The critical step as the script's own scene gives it (as in the run that saved), then
         # the saved scene replaces the script's.
         dtc = _critical_dt(utils, dt_crit)
-        saved = _load_checkpoint(O, restore, ids, dim)
+        saved = _load_checkpoint(O, restore, ids, dim, dynamic)
+        if saved is not None and dynamic:
+            ids = list(saved["bead_ids"])  # the set as it was at the checkpoint
+    n = len(ids)
+    if dynamic and n > capacity:
+        raise DynamicSetError(f"bead_ids: {n} beads, more than max_beads = {capacity}; pass a larger max_beads "
+                              "to bridge.run")
     for i in ids:
         if not 0 <= i < len(O.bodies) or O.bodies[i] is None:
             raise ValueError(f"bead_ids: body {i} does not exist (the scene has {len(O.bodies)} "
@@ -283,19 +342,16 @@ def _serve(link, ids, dim, dt_crit):
                              "fluid would act on the member twice; pass the clump or its members, not both")
     if dim == 2 and saved is None:  # a saved scene already holds these (unchanged since)
         for b in bodies:
-            s = b.state
-            s.blockedDOFs = "zXY"  # motion in x-y, rotation about z only
-            s.pos = Vector3(s.pos[0], s.pos[1], 0.0)
-            s.vel = Vector3(s.vel[0], s.vel[1], 0.0)
-            s.angVel = Vector3(0.0, 0.0, s.angVel[2])
+            _prepare_2d(Vector3, b)
     _check_engines(O)
     _check_cell(O, dim)
     states = [b.state for b in bodies]  # cached: each O.bodies[i] lookup costs far more
     watch = _Watch(O, utils, ids, bodies)
-    # Force components the integrator will actually apply (blocked DOFs and non-dynamic bodies
-    # ignore forces), so the reported impulse is the one the beads really received.
-    mask = np.array([[0.0 if (not b.dynamic or c in b.state.blockedDOFs) else 1.0 for c in "xyz"]
-                     for b in bodies])
+    watch.dynamic = dynamic
+    joins = _Joins(O, Sphere, Vector3, select, dim, capacity) if dynamic else None  # its signals: as the watch's
+    if joins is not None:
+        joins.track(ids, bodies)
+    mask = np.array([_force_mask(b) for b in bodies]).reshape(n, 3)
     mass = np.array([b.state.mass for b in bodies])
     if saved is None:
         dtc = _critical_dt(utils, dt_crit)
@@ -303,17 +359,18 @@ def _serve(link, ids, dim, dt_crit):
     shm = link.mode == "shm"
     seg = None
     flags = P.FLAG_SHM if shm else 0
-    hello_flags = flags | P.FLAG_CAN_CHECKPOINT | (P.FLAG_RESTORED if saved is not None else 0)
+    hello_flags = (flags | P.FLAG_CAN_CHECKPOINT | (P.FLAG_RESTORED if saved is not None else 0) |
+                   (P.FLAG_DYNAMIC if dynamic else 0))
     if shm:
-        seg = _Segment(link.shm_path, n)
-        seg.body_id[:] = ids
-        seg.radius[:] = radius
-        seg.mass[:] = mass
+        seg = _Segment(link.shm_path, capacity if dynamic else n)
+        seg.body_id[:n] = ids
+        seg.radius[:n] = radius
+        seg.mass[:n] = mass
         static = b""
     else:
         static = b"".join(P.BEAD_STATIC.pack(i, r, m) for i, r, m in zip(ids, radius, mass))
-    link.send(P.HELLO, P.HELLO_FIXED.pack(P.VERSION, dim, n, P.UNITS_SI, hello_flags, dtc, os.getpid(), 0),
-              static)
+    link.send(P.HELLO, P.HELLO_FIXED.pack(P.VERSION, dim, n, P.UNITS_SI, hello_flags, dtc, os.getpid(),
+                                          capacity if dynamic else 0), static)
 
     mtype, _, pl = P.read_header(link.recv(link.idle_timeout_s))
     if mtype != P.WELCOME:
@@ -329,7 +386,8 @@ def _serve(link, ids, dim, dt_crit):
                            f"checkpoint {restore}.json was saved with {saved['n_sub']} of {saved['dt_sub']!r} s")
     O.dt = dt_sub
     me = {"bead_ids": list(ids), "dim": dim, "n_sub": n_sub, "dt_sub": dt_sub, "dt_couple": dt_couple,
-          "dt_crit": dtc, "script": os.path.abspath(sys.argv[0]) if sys.argv and sys.argv[0] else ""}
+          "dt_crit": dtc, "script": os.path.abspath(sys.argv[0]) if sys.argv and sys.argv[0] else "",
+          "dynamic": dynamic, "max_beads": capacity if dynamic else 0}
 
     # The scene's Python objects live for the whole run: keep the cyclic GC from re-scanning
     # them, and pause it during the per-bead loops (they allocate many short-lived tuples but
@@ -341,11 +399,11 @@ def _serve(link, ids, dim, dt_crit):
     if hasattr(Vector3, "__getinitargs__"):
         # minieigen's pickling helper returns the 3 components as a tuple in one C++ call:
         # ~3x cheaper than three v[i] look-ups, which dominate the per-bead cost.
-        def read_states():
+        def read_states(states, n):
             return np.fromiter((s.pos.__getinitargs__() + s.vel.__getinitargs__() + s.angVel.__getinitargs__()
                                 for s in states), dtype=row9, count=n)
     else:
-        def read_states():
+        def read_states(states, n):
             return np.fromiter(((p[0], p[1], p[2], v[0], v[1], v[2], w[0], w[1], w[2])
                                 for p, v, w in ((s.pos, s.vel, s.angVel) for s in states)), dtype=row9, count=n)
     while True:
@@ -356,6 +414,7 @@ def _serve(link, ids, dim, dt_crit):
             P.expect_size("BYE", pl, P.BYE_FIXED.size)
             return
         if mtype == P.CHECKPOINT:
+            me["bead_ids"] = ids
             link.send(P.CHECKPOINTED, *_save_checkpoint(O, pl, me))
             continue
         if mtype != P.STEP:
@@ -368,40 +427,175 @@ def _serve(link, ids, dim, dt_crit):
         P.expect_size("STEP", pl, P.STEP_FIXED.size + (0 if shm else 24 * n))
         if dtc_s != nsub * dts_s:
             raise P.ProtocolError(f"STEP: dt_couple {dtc_s!r} != n_sub*dt_sub {nsub * dts_s!r}")
+        pre = joins.before(bodies) if joins is not None else None
         if watch.first:
-            watch.check_all(t0, t0, first=True)  # anything done between the handshake and now
+            watch.check_all(t0, t0, first=True, gone=pre)  # anything done between the handshake and now
         if O.dt != dts_s:
             O.dt = dts_s
         gc_on = gc.isenabled()
         gc.disable()
-        force = seg.force if shm else np.frombuffer(pl, dtype="<f8", offset=P.STEP_FIXED.size).reshape(n, 3)
+        force = seg.force[:n] if shm else np.frombuffer(pl, dtype="<f8", offset=P.STEP_FIXED.size).reshape(n, 3)
         applied = force * mask
         for i, f in zip(ids, applied.tolist()):
             set_perm(i, f)
 
         ts = time.perf_counter()
-        for _ in range(nsub):
-            O.step()
+        if joins is None:
+            for _ in range(nsub):
+                O.step()
+            gone = None
+        else:
+            gone = joins.steps(nsub, bodies, pre)  # {bead index: sub-steps it received the force in}
         step_wall = time.perf_counter() - ts
-        watch.after_interval(t0, t0 + dtc_s)
+        watch.after_interval(t0, t0 + dtc_s, gone)
 
-        st = read_states()
+        st = read_states(states, n)
         impulse = applied * (nsub * dts_s)
+        if gone:
+            for j, k in gone.items():
+                impulse[j] = applied[j] * (k * dts_s)
         t1 = t0 + dtc_s
+        tail = b""
+        n_left = n_joined = 0
+        if joins is not None:
+            new = joins.scan(t0, t1, n - len(gone))
+            if gone or new:
+                left = sorted(gone)
+                n_left, n_joined = len(left), len(new)
+                tail = (np.array(left, dtype="<u4").tobytes() +
+                        b"".join(P.JOINED.pack(b.id, r, m, *x) for b, r, m, x in new))
         if shm:
-            seg.pos[:] = st[:, 0:3]
-            seg.vel[:] = st[:, 3:6]
-            seg.angvel[:] = st[:, 6:9]
-            seg.impulse[:] = impulse
+            seg.pos[:n] = st[:, 0:3]
+            seg.vel[:n] = st[:, 3:6]
+            seg.angvel[:n] = st[:, 6:9]
+            seg.impulse[:n] = impulse
             arrays = b""
         else:
             arrays = b"".join(np.ascontiguousarray(a).tobytes() for a in
                               (st[:, 0:3], st[:, 3:6], st[:, 6:9], impulse))
+        if n_left or n_joined:
+            # The next set: this one without the beads that left (order kept), then the joined ones.
+            keep = [j for j in range(n) if j not in gone]
+            ids = [ids[j] for j in keep] + [b.id for b, _, _, _ in new]
+            bodies = [bodies[j] for j in keep] + [b for b, _, _, _ in new]
+            states = [b.state for b in bodies]
+            mask = np.array([_force_mask(b) for b in bodies]).reshape(len(ids), 3)
+            n = len(ids)
+            watch.reset(ids, bodies, t1)
+            joins.track(ids, bodies)
         if gc_on:
             gc.enable()
         bridge_wall = time.perf_counter() - t_recv
-        link.send(P.STATE, P.STATE_FIXED.pack(t1, O.time, step_wall, bridge_wall, O.iter, n, flags),
-                  arrays)
+        link.send(P.STATE, P.STATE_FIXED.pack(t1, O.time, step_wall, bridge_wall, O.iter, nb, flags, n_left,
+                                              n_joined), arrays, tail)
+
+
+class _Joins:
+    """Dynamic sets: finds, per sub-step, coupled beads the script erased (two scene-wide signals,
+    len(O.bodies) and utils.getSpheresMass(), compared after each O.step(); only when one moved
+    is every bead's Body checked, id -1 meaning erased), and at the end of each interval the
+    bodies appended since the last look (ids only grow in YADE: the new ids are those from the
+    last len(O.bodies) on)."""
+
+    def __init__(self, O, Sphere, Vector3, select, dim, capacity):
+        from yade import utils
+        self.O, self.Sphere, self.Vector3, self.select, self.dim, self.capacity = O, Sphere, Vector3, select, dim, capacity
+        self.mass_sum = getattr(utils, "getSpheresMass", None)
+        self.seen = len(O.bodies)
+        self.sig = self._signal()
+        self.clumps = []
+        self.noted = set()
+        self.custom = select is not _joins_by_default
+
+    def _signal(self):
+        return (len(self.O.bodies), self.mass_sum() if self.mass_sum is not None else 0.0)
+
+    def track(self, ids, bodies):
+        """The set's clumps: YADE keeps an erased clump's Body id, so they are looked up."""
+        self.clumps = [(j, i) for j, (i, b) in enumerate(zip(ids, bodies)) if b.isClump]
+
+    def _erased(self, bodies, gone, k):
+        s = self._signal()
+        if s != self.sig or self.mass_sum is None:
+            self.sig = s
+            for j, b in enumerate(bodies):
+                if b.id < 0 and j not in gone:
+                    gone[j] = k
+            for j, i in self.clumps:
+                if j not in gone and self.O.bodies[i] is None:
+                    gone[j] = k
+
+    def before(self, bodies):
+        """Beads erased since the last interval ended (a thread, or before the first interval):
+        {index: 0}, they leave at this interval's end having received nothing."""
+        gone = {}
+        self._erased(bodies, gone, 0)
+        return gone
+
+    def steps(self, nsub, bodies, gone):
+        """The interval's sub-steps; adds to gone the beads erased in them, with the number of
+        sub-steps they received the force in. The sub-step in which a bead vanished counts: an
+        engine after NewtonIntegrator (PyRunner's usual place) erased a bead that had received
+        that sub-step's force; one before it erased a bead that had not (one sub-step too many,
+        F dt_sub; docs/writing-a-yade-script.md)."""
+        O = self.O
+        for k in range(1, nsub + 1):
+            O.step()
+            self._erased(bodies, gone, k)
+        return gone
+
+    def scan(self, t0, t1, n_kept):
+        """The bodies appended since the last scan that join: [(body, radius, mass, 9 state values)]."""
+        O = self.O
+        end = len(O.bodies)
+        out = []
+        if end == self.seen:
+            return out
+        for i in range(self.seen, end):
+            b = O.bodies[i]
+            if b is None:
+                continue  # appended and erased within the interval: never coupled
+            try:
+                chosen = self.select(b)
+            except Exception as e:  # noqa: BLE001
+                raise DynamicSetError(f"dynamic set: the function passed as dynamic= raised {type(e).__name__}: {e} "
+                                      f"for body {i}, appended before t = {t1!r} s") from None
+            if not chosen:
+                name = type(b.shape).__name__
+                if not self.custom and name not in self.noted and not b.isClumpMember:
+                    self.noted.add(name)
+                    sys.stderr.write(f"sphdem_bridge: note: body {i} ({name}{', not dynamic' if not b.dynamic else ''}) "
+                                     f"appended in the interval ending at t = {t1!r} s is not coupled: dynamic=True "
+                                     "couples appended dynamic spheres and clumps of spheres (said once per shape)\n")
+                continue
+            if b.isClumpMember:
+                raise DynamicSetError(f"dynamic set: body {i}, chosen to join by the dynamic= function, is a member "
+                                      f"of clump {b.clumpId}: couple the clump (its id), not its members")
+            try:
+                r = _coupled_radius(O, i, b, self.Sphere)
+            except ValueError as e:
+                raise DynamicSetError(f"dynamic set: body {i}, appended in the interval ending at t = {t1!r} s "
+                                      f"(O.iter {O.iter}), cannot join: {str(e).replace('bead_ids: ', '')}. Only "
+                                      "spheres and clumps of spheres couple; choose others out with dynamic=<function>") from None
+            m = float(b.state.mass)
+            if not m > 0:
+                raise DynamicSetError(f"dynamic set: body {i}, appended before t = {t1!r} s, has mass {m} kg")
+            if self.dim == 2:
+                _prepare_2d(self.Vector3, b)
+            out.append((b, r))
+            if n_kept + len(out) > self.capacity:
+                raise DynamicSetError(
+                    f"dynamic set: {n_kept} beads and at least {len(out)} appended in the interval ending at "
+                    f"t = {t1!r} s ({end - self.seen} bodies appended in all) exceed max_beads = {self.capacity}, the "
+                    "capacity of the shared arrays fixed at the handshake; pass a larger max_beads to bridge.run "
+                    "(144 bytes a bead)")
+        self.seen = end
+        res = []
+        for b, r in out:
+            s = b.state
+            res.append((b, r, float(s.mass),
+                        tuple(s.pos) + tuple(s.vel) + tuple(s.angVel)))
+        return res
 
 
 class _Watch:
@@ -417,6 +611,7 @@ class _Watch:
     blockedDOFs, clump membership) is noticed within min(n, SLICE_ROUNDS) intervals. A change raises CoupledSetChanged naming the bead, what changed and when.
     """
     SLICE_ROUNDS = 64
+    dynamic = False  # set by _serve for a dynamic set (only the message differs)
     FIELDS = ("id", "state", "shape", "radius", "mass", "dynamic", "blockedDOFs", "clumpId")
 
     def __init__(self, O, utils, ids, bodies):
@@ -427,40 +622,53 @@ class _Watch:
         self.mass_sum = getattr(utils, "getSpheresMass", None)
         self.ref = [self._probe(b) for b in bodies]
         self.signal = self._signal()
-        self.chunk = -(-n // self.SLICE_ROUNDS)
-        self.n_slices = -(-n // self.chunk)
+        self.chunk = max(1, -(-n // self.SLICE_ROUNDS))  # max: an empty dynamic set
+        self.n_slices = max(1, -(-n // self.chunk))
         self.next_slice = 0
         self.checked_at = [O.time] * self.n_slices  # coupler time at which each slice was last found unchanged
         self.first = True
 
-    @staticmethod
-    def _probe(b):
+    def _probe(self, b):
         s, sh = b.state, b.shape
-        return (b.id, s, type(sh), getattr(sh, "radius", None), s.mass, b.dynamic, s.blockedDOFs, b.clumpId)
+        i = b.id
+        if b.isClump and self.O.bodies[i] is None:
+            i = -1  # YADE keeps an erased clump's id (a sphere's becomes -1)
+        return (i, s, type(sh), getattr(sh, "radius", None), s.mass, b.dynamic, s.blockedDOFs, b.clumpId)
 
     def _signal(self):
         return (len(self.O.bodies), self.mass_sum() if self.mass_sum is not None else 0.0)
 
-    def after_interval(self, t0, t1):
-        """After the sub-steps of the interval [t0, t1] (coupler times, s)."""
+    def reset(self, ids, bodies, t):
+        """A dynamic set changed at coupler time t (s): watch the new set from here."""
+        self.ids, self.bodies, self.n = ids, bodies, len(ids)
+        self.ref = [self._probe(b) for b in bodies]
+        self.signal = self._signal()
+        self.chunk = max(1, -(-self.n // self.SLICE_ROUNDS))
+        self.n_slices = max(1, -(-self.n // self.chunk))
+        self.next_slice = 0
+        self.checked_at = [t] * self.n_slices
+
+    def after_interval(self, t0, t1, gone=None):
+        """After the sub-steps of the interval [t0, t1] (coupler times, s). gone: beads (indices)
+        that left a dynamic set in it, not checked."""
         sig = self._signal()
         if sig != self.signal:
-            self.check_all(t0, t1)
+            self.check_all(t0, t1, gone=gone)
             self.signal = sig  # a change of bodies that are not coupled
             return
         k = self.next_slice
         a = k * self.chunk
         ref, bodies, probe = self.ref, self.bodies, self._probe
         for j in range(a, min(a + self.chunk, self.n)):
-            if probe(bodies[j]) != ref[j]:
+            if probe(bodies[j]) != ref[j] and not (gone and j in gone):
                 self._fail(j, t0, self.checked_at[k])
         self.checked_at[k] = t1
         self.next_slice = (k + 1) % self.n_slices
 
-    def check_all(self, t0, t1, first=False):
+    def check_all(self, t0, t1, first=False, gone=None):
         ref, bodies, probe = self.ref, self.bodies, self._probe
         for j in range(self.n):
-            if probe(bodies[j]) != ref[j]:
+            if probe(bodies[j]) != ref[j] and not (gone and j in gone):
                 self._fail(j, t0, self.checked_at[j // self.chunk], first)
         self.checked_at = [t1] * self.n_slices
         self.first = False
@@ -494,11 +702,14 @@ class _Watch:
         when = (f"between the handshake (t = {since!r} s) and the first coupling interval (t = {t0!r} s)" if first else
                 f"noticed at DEM time {O.time!r} s (O.iter {O.iter}), at the end of the coupling interval from "
                 f"t = {t0!r} s; unchanged at t = {since!r} s")
+        rule = ("A dynamic set lets beads join (append) and leave (erase), not change: the fluid would go on "
+                "acting on the bead as it was when it joined. Erase it and append the changed one instead "
+                "(docs/writing-a-yade-script.md, \"Dynamic bead sets\")" if self.dynamic else
+                "The coupled set is fixed at the handshake: the fluid would go on acting on the bead as it was "
+                "then. Keep coupled beads as they are, or leave them out of bead_ids (docs/writing-a-yade-script.md, "
+                "\"A fixed set of beads\")")
         raise CoupledSetChanged(
-            f"coupled bead {j} (YADE body {i}, bead_ids[{j}]) {' and '.join(what)}, {when}. The coupled set "
-            "is fixed at the handshake: the fluid would go on acting on the bead as it was then. Keep "
-            "coupled beads as they are, or leave them out of bead_ids (docs/writing-a-yade-script.md, "
-            "\"A fixed set of beads\")")
+            f"coupled bead {j} (YADE body {i}, bead_ids[{j}]) {' and '.join(what)}, {when}. {rule}")
 
 
 STATE_FORMAT = "sphdem-bridge-state"
@@ -549,9 +760,10 @@ def _save_checkpoint(O, pl, me):
     return P.CHECKPOINTED_FIXED.pack(ok, len(data), O.iter, O.time, time.perf_counter() - t0), data
 
 
-def _load_checkpoint(O, prefix, ids, dim):
+def _load_checkpoint(O, prefix, ids, dim, dynamic=False):
     """Restart: checks the saved bridge state against this script's bead list, then O.load;
-    None (nothing loaded) when the lists differ."""
+    None (nothing loaded) when the lists differ. A dynamic set continues with the set saved (the
+    script's bead_ids are those of its start, not of the checkpoint)."""
     scene, state = prefix + ".yade.gz", prefix + ".json"
     try:
         with open(state) as f:
@@ -560,7 +772,10 @@ def _load_checkpoint(O, prefix, ids, dim):
         raise RuntimeError(f"restore: cannot read the bridge state {state}: {e}") from None
     if saved.get("format") != STATE_FORMAT or saved.get("version") != STATE_VERSION:
         raise RuntimeError(f"restore: {state} is not a bridge state of version {STATE_VERSION}")
-    if saved["dim"] != dim or saved["bead_ids"] != list(ids):
+    if bool(saved.get("dynamic", False)) != bool(dynamic):
+        raise RuntimeError(f"restore: the checkpoint {state} was saved with dynamic={bool(saved.get('dynamic', False))}, "
+                           f"this script calls bridge.run with dynamic={bool(dynamic)}")
+    if saved["dim"] != dim or (not dynamic and saved["bead_ids"] != list(ids)):
         # Not loaded: the HELLO then carries this script's beads without FLAG_RESTORED, and the
         # coupler refuses the restart naming both bead lists (bad input, not a DEM failure).
         sys.stderr.write(f"sphdem_bridge: restore: this script passes dim={dim} and {len(ids)} bead ids to "

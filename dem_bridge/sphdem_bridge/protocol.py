@@ -1,27 +1,31 @@
-"""Wire protocol v1, Python side (mirror of coupler/protocol/protocol.hpp and shm_layout.hpp),
-with the checkpoint extension (CHECKPOINT / CHECKPOINTED, announced by FLAG_CAN_CHECKPOINT).
+"""Wire protocol v2, Python side (mirror of coupler/protocol/protocol.hpp and shm_layout.hpp),
+with the checkpoint extension (CHECKPOINT / CHECKPOINTED, announced by FLAG_CAN_CHECKPOINT) and
+dynamic bead sets (FLAG_DYNAMIC: STATE carries the beads that left and joined).
 
 Spec: docs/coupling-protocol.md. Every decode checks magic, version, type and exact size.
 """
 import struct
 
 MAGIC = 0x4D454453          # "SDEM" read as little-endian u32
-VERSION = 1                 # read at send time, so tests can pretend to be another version
+VERSION = 2                 # read at send time, so tests can pretend to be another version
 UNITS_SI = 1
 FLAG_SHM = 1
 FLAG_CAN_CHECKPOINT = 2     # HELLO: this bridge answers CHECKPOINT
 FLAG_RESTORED = 4           # HELLO: the DEM state was loaded from a checkpoint (SPHDEM_RESTORE)
+FLAG_DYNAMIC = 8            # HELLO: the coupled set may change (bridge.run(dynamic=True)); max_beads is its capacity
 
 HELLO, WELCOME, STEP, STATE, ERROR, BYE, CHECKPOINT, CHECKPOINTED = 1, 2, 3, 4, 5, 6, 7, 8
 NAMES = {HELLO: "HELLO", WELCOME: "WELCOME", STEP: "STEP", STATE: "STATE", ERROR: "ERROR", BYE: "BYE",
          CHECKPOINT: "CHECKPOINT", CHECKPOINTED: "CHECKPOINTED"}
 
 HEADER = struct.Struct("<IHHII")          # magic, version, type, seq, payload_bytes
-HELLO_FIXED = struct.Struct("<HHIIIdII")  # version, dim, n_beads, units, flags, dt_crit_s, pid, reserved
+HELLO_FIXED = struct.Struct("<HHIIIdII")  # version, dim, n_beads, units, flags, dt_crit_s, pid, max_beads
 BEAD_STATIC = struct.Struct("<qdd")       # body_id, radius_m, mass_kg
 WELCOME_FIXED = struct.Struct("<IIddII")  # accepted, n_sub, dt_couple_s, dt_sub_s, reason_bytes, reserved
 STEP_FIXED = struct.Struct("<dddIIII")    # t_s, dt_couple_s, dt_sub_s, n_sub, n_beads, flags, reserved
-STATE_FIXED = struct.Struct("<ddddQII")   # t_s, yade_time_s, step_wall_s, bridge_wall_s, iter, n_beads, flags
+STATE_FIXED = struct.Struct("<ddddQIIII")  # t_s, yade_time_s, step_wall_s, bridge_wall_s, iter, n_beads, flags,
+#                                           n_left, n_joined; then u32 left[n_left], JOINED[n_joined]
+JOINED = struct.Struct("<qdd9d")          # body_id, radius_m, mass_kg, position_m[3], velocity_m_s[3], angvel[3]
 ERROR_FIXED = struct.Struct("<II")        # text_bytes, reserved
 BYE_FIXED = struct.Struct("<II")          # code, reserved
 CHECKPOINT_FIXED = struct.Struct("<dII")      # t_s, prefix_bytes, reserved
@@ -29,7 +33,8 @@ CHECKPOINTED_FIXED = struct.Struct("<IIQdd")  # ok, text_bytes, yade_iter, yade_
 
 assert (HEADER.size, HELLO_FIXED.size, BEAD_STATIC.size, WELCOME_FIXED.size, STEP_FIXED.size,
         STATE_FIXED.size, ERROR_FIXED.size, CHECKPOINT_FIXED.size, CHECKPOINTED_FIXED.size) == \
-    (16, 32, 24, 32, 40, 48, 8, 16, 32)
+    (16, 32, 24, 32, 40, 56, 8, 16, 32)
+assert JOINED.size == 96
 
 
 class ProtocolError(RuntimeError):

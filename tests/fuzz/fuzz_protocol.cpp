@@ -90,7 +90,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         a[k].resize(shm ? 0 : std::size_t(n) * 3);
         if (!shm) v.copy(static_cast<P::StateArray>(k), a[k]);
       }
-      same_bytes("STATE", msg, P::encode_state(v.fixed, a[0], a[1], a[2], a[3], seq));
+      std::vector<P::JoinedBead> joined(v.fixed.n_joined);
+      for (std::size_t k = 0; k < joined.size(); ++k) joined[k] = v.joined(k);
+      same_bytes("STATE", msg, P::encode_state(v.fixed, a[0], a[1], a[2], a[3], seq, P::StateChanges{v.left, joined}));
     });
   }
   decode("ERROR", [&] {

@@ -37,6 +37,19 @@ int main(int argc, char** argv) {
         P::encode_state(P::StateFixed{0.2501, 0.2501, 1e-3, 2e-3, 100, 2, 0, }, f, f, f, f, 3));
   write(d, "state_shm",
         P::encode_state(P::StateFixed{0.2501, 0.2501, 1e-3, 2e-3, 100, 2, P::kFlagShm}, {}, {}, {}, {}, 3));
+  // Dynamic sets: bead 0 of 2 left, two joined (their ids, radii, masses and states in the tail).
+  const std::vector<std::uint32_t> left{0};
+  const std::vector<P::JoinedBead> joined{{9, 1e-3, 4e-6, {0.1, 0.2, 0.3}, {0, -0.01, 0}, {0, 0, 1}},
+                                          {10, 5e-4, 5e-7, {0.4, 0.5, 0.6}, {0, 0, 0}, {0, 0, 0}}};
+  write(d, "state_inline_set_change",
+        P::encode_state(P::StateFixed{0.2501, 0.2501, 1e-3, 2e-3, 100, 2, 0, 1, 2}, f, f, f, f, 3,
+                        P::StateChanges{left, joined}));
+  write(d, "state_shm_set_change",
+        P::encode_state(P::StateFixed{0.2501, 0.2501, 1e-3, 2e-3, 100, 2, P::kFlagShm, 1, 2}, {}, {}, {}, {}, 3,
+                        P::StateChanges{left, joined}));
+  h.fixed.flags = P::kFlagShm | P::kFlagDynamic;
+  h.fixed.max_beads = 1000;
+  write(d, "hello_shm_dynamic", P::encode_hello(h, 0));
   write(d, "error", P::encode_error("Traceback (most recent call last):\n  ValueError\n", 4));
   write(d, "bye", P::encode_bye(0, 5));
   P::Checkpoint c;

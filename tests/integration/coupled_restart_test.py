@@ -20,6 +20,10 @@
   foreign    refused restarts, exit 1 and the folder untouched: another case setting (the key
              named), another DEM script (content hash), fewer beads (both counts named), a
              damaged DEM part (named), no manifest (an `sph`-style or interrupted checkpoint)
+  dynamic    bitwise with a dynamic coupled set (dem_scripts/dynamic_cavity.py: beads appended
+             every 3000 and erased every 5000 DEM iterations), restarted from a checkpoint taken
+             after several set changes: every later snapshot (changing bead counts), the indexes
+             and the time series (its n_beads column) bit for bit
   kill9      kill -9 of the coupler right after a random number of new snapshot files (seeded:
              default seed printed, --seed N to vary; events, not clock times): every
              .h5 and .xdmf left opens, the newest complete checkpoint restarts, no YADE left;
@@ -177,6 +181,25 @@ def mode_bitwise():
         fail(f"not bit for bit: {worst:.3g}")
     print(f"restart at SPH step {step} of {last}: {n} later fluid and bead snapshots bit-identical (every field), "
           f"indexes and time series identical, {later} stale snapshots replaced; fresh folder bit-identical too")
+
+
+def mode_dynamic():
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "dem_scripts", "dynamic_cavity.py")
+    args = BASE + ["--dem", script, "--set", "output.checkpoint_interval_steps=10", "--set", "output.checkpoint_keep=10"]
+    step, last, n, later, worst = restart_pair(args, 0.2, label="dynamic_")
+    if worst != 0:
+        fail(f"dynamic set: not bit for bit: {worst:.3g}")
+    rows = [r.split(",") for r in open(os.path.join(WORK, "dynamic_a", "timeseries.csv")).read().splitlines()[2:]]
+    counts = [int(float(r[-1])) for r in rows]
+    with h5py.File(os.path.join(WORK, "dynamic_a", "checkpoints", f"{NAME}_{step:08d}.h5"), "r") as h:
+        t_ck = float(h.attrs["time"]) if "time" in h.attrs else None
+    before = [c for r, c in zip(rows, counts) if t_ck is None or float(r[0]) <= t_ck + 1e-12]
+    changes_before = sum(1 for a, b in zip(before, before[1:]) if a != b)
+    if changes_before < 2 or len(set(counts)) < 3:
+        fail(f"the bead count changed {changes_before} times before the checkpoint (t = {t_ck} s), counts {sorted(set(counts))}: "
+             "the test needs set changes before it")
+    print(f"dynamic set: restart at SPH step {step} of {last} (t = {t_ck} s, after {changes_before} changes of the bead count; "
+          f"counts {min(counts)}..{max(counts)} over the run): {n} later snapshots bit-identical, indexes and time series identical")
 
 
 def mode_undisturbed():

@@ -378,8 +378,8 @@ TEST_P(Faults, YadeSendsATruncatedMessage) {
   const auto o = options("truncated", "truncated_state", mode());
   const auto r = run_to_failure(o);
   EXPECT_EQ(r.intervals, 2) << r.what;
-  // STATE: 48-byte fixed part, inline mode adds 4 arrays of 3 beads x 3 doubles.
-  const int payload = mode() == ExchangeMode::shm ? 48 : 48 + 4 * 3 * 3 * 8;
+  // STATE: 56-byte fixed part (protocol v2), inline mode adds 4 arrays of 3 beads x 3 doubles.
+  const int payload = mode() == ExchangeMode::shm ? 56 : 56 + 4 * 3 * 3 * 8;
   EXPECT_TRUE(has(r.what, "malformed message from the DEM side while waiting for STATE")) << r.what;
   EXPECT_TRUE(has(r.what, "truncated message: header announces " + std::to_string(payload) + " payload bytes, " +
                               std::to_string(payload - 8) + " arrived"))
@@ -388,10 +388,10 @@ TEST_P(Faults, YadeSendsATruncatedMessage) {
 }
 
 TEST_P(Faults, YadeSpeaksAnotherProtocolVersion) {
-  const auto o = options("version", "version2", mode());
+  const auto o = options("version", "version1", mode());
   const auto r = run_to_failure(o);
-  EXPECT_TRUE(has(r.what, "protocol version mismatch: peer speaks v2, this side speaks v1")) << r.what;
-  expect_clean_failure(r, Cause::version_mismatch, label("YADE speaks protocol v2"));
+  EXPECT_TRUE(has(r.what, "protocol version mismatch: peer speaks v1, this side speaks v2")) << r.what;
+  expect_clean_failure(r, Cause::version_mismatch, label("YADE speaks protocol v1"));
 }
 
 TEST_P(Faults, YadeExitsCleanlyMidRun) {

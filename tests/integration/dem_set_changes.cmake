@@ -21,3 +21,16 @@ add_test(NAME clump_settling
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/clump_settling_test.py $<TARGET_FILE:sphdem-coupler>
           ${CMAKE_CURRENT_BINARY_DIR}/clump_settling_test)
 set_tests_properties(clump_settling PROPERTIES LABELS integration TIMEOUT 120)
+# Dynamic bead sets (bridge.run(dynamic=True)) through DemProcess: beads joining and leaving with
+# exact impulses (both exchange modes), and the failure modes (a Box chosen to join, 10^5 beads in
+# one interval with and without room, changes between the handshake and the first interval).
+sphdem_add_gtest(dem_dynamic_integration_test LABEL integration TIMEOUT 120
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/dem_dynamic_test.cpp
+  LIBS sphdem_transport)
+# A bead index with empty snapshots (the settling_sphere bead erased at DEM iteration 50 with
+# bridge.run(dynamic=True)) opens in ParaView: one bead, then zero points (XDMFReader, Xdmf3ReaderS).
+sphdem_add_pvpython_test(bead_xdmf_empty_opens_in_paraview integration 120
+  ${PROJECT_SOURCE_DIR}/tests/unit/open_in_paraview.py --reader XDMFReader,Xdmf3ReaderS
+  --run-coupled $<TARGET_FILE:sphdem-coupler> ${PROJECT_SOURCE_DIR}/cases/settling_sphere/settling_sphere.toml
+  ${PROJECT_SOURCE_DIR}/tests/integration/dem_scripts/changing_bead.py)
+set_tests_properties(bead_xdmf_empty_opens_in_paraview PROPERTIES ENVIRONMENT "SPHDEM_CHANGE=erase;SPHDEM_DYNAMIC=1")

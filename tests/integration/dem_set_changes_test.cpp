@@ -54,9 +54,10 @@ struct CaseRun {
 
 // sphdem-coupler run cases/settling_sphere with changing_bead.py, SPHDEM_CHANGE=change, to
 // t = 0.009 s (59 coupling intervals of 1/6500 s), snapshots every 0.002 s, one SPH thread.
-CaseRun run_case(const std::string& change) {
+CaseRun run_case(const std::string& change, bool dynamic = false) {
   CaseRun r;
-  r.out = fs::temp_directory_path() / ("sphdem-setchange-" + change + "-" + std::to_string(::getpid()));
+  r.out = fs::temp_directory_path() /
+          ("sphdem-setchange-" + change + (dynamic ? "-dynamic-" : "-") + std::to_string(::getpid()));
   fs::remove_all(r.out);
   const fs::path err = r.out.string() + ".err";
   std::vector<std::string> args{SPHDEM_COUPLER_EXE, "run", kCase.string(), "--dem", kScript.string(),
@@ -67,6 +68,7 @@ CaseRun run_case(const std::string& change) {
     FILE* e = std::freopen(err.c_str(), "w", stderr);
     (void)e;
     ::setenv("SPHDEM_CHANGE", change.c_str(), 1);
+    ::setenv("SPHDEM_DYNAMIC", dynamic ? "1" : "0", 1);
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -233,4 +235,59 @@ TEST(DemSetChanges, EraseOverInlineTransport) {
   EXPECT_TRUE(has(what, "CoupledSetChanged: coupled bead 0 (YADE body 0, bead_ids[0]) was erased")) << what;
   EXPECT_EQ(noticed_iter(what), 33) << what;
   fs::remove_all(o.output_dir);
+}
+
+// The same erase at DEM iteration 50 with bridge.run(dynamic=True): the bead leaves the set, the run
+// goes on to t = 0.009 s with zero beads (exit 0). Time series: n_beads 1 up to the end of the
+// interval of the erase (t = 51 dt_couple), 0 from the next row on, bead momentum 0 from then on,
+// impulse mismatch below 1e-12 in every row (measured <= 3e-16). Bead snapshots: one bead before
+// t(51), none after; the bead index lists each with its count (an empty collection for none).
+TEST(DemSetChanges, DynamicSetEraseRunsToTheEndWithoutTheBead) {
+  const CaseRun r = run_case("erase", true);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.log, "changing_bead: erase at O.iter 50,")) << r.log;
+  const double dt_couple = 0.002 / 13;  // settling_sphere: 6500 intervals a second
+  std::ifstream ts(r.out / "timeseries.csv");
+  std::string line, header;
+  std::getline(ts, line);
+  std::getline(ts, header);
+  ASSERT_TRUE(has(header, ",bead_px,") && header.substr(header.rfind(',') + 1) == "n_beads") << header;
+  int rows = 0, with_bead = 0, without = 0;
+  double t_last = 0, worst = 0;
+  while (std::getline(ts, line)) {
+    std::vector<double> c;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) c.push_back(std::stod(cell));
+    ASSERT_EQ(c.size(), 16u) << line;
+    const double t = c[0], n = c[15];
+    worst = std::max(worst, c[9]);
+    if (t <= 51 * dt_couple * (1 + 1e-9)) {
+      EXPECT_EQ(n, 1) << line;
+      ++with_bead;
+    } else {
+      EXPECT_EQ(n, 0) << line;
+      EXPECT_EQ(c[7], 0.0) << "bead momentum after the erase: " << line;
+      ++without;
+    }
+    t_last = t;
+    ++rows;
+  }
+  EXPECT_GT(with_bead, 5);
+  EXPECT_GE(without, 2);  // rows every 0.0005 s: 0.008, 0.0086
+  EXPECT_NEAR(t_last, 0.009, 0.0005);
+  EXPECT_LT(worst, 1e-12);
+  const std::string x = read_file(r.out / "beads.xdmf");
+  const std::regex one(R"(NumberOfElements="1")"), empty(R"re(CollectionType="Spatial">\s*<Time Value="([0-9.e-]+)"/>)re");
+  std::smatch m;
+  int empties = 0;
+  std::string rest = x;
+  while (std::regex_search(rest, m, empty)) {
+    EXPECT_GT(std::stod(m[1]), 51 * dt_couple) << "an empty bead snapshot before the erase";
+    ++empties;
+    rest = m.suffix();
+  }
+  EXPECT_EQ(empties, 2) << x;  // t = 0.008 and the end, 0.009077
+  EXPECT_TRUE(std::regex_search(x, one)) << x;
+  fs::remove_all(r.out);
 }

@@ -10,7 +10,8 @@ names), each equal to its HDF5 dataset. Exits 1 on any difference.
 Usage (pvpython, or /usr/bin/python3 with Debian's python3-paraview):
     open_in_paraview.py RUN_FOLDER_OR_XDMF ...            # every .xdmf of a finished run
     open_in_paraview.py --run PROGRAM CASE_FILE            # a short run first (t = 0 .. 0.05 s)
-    --reader XDMFReader (default) | Xdmf3ReaderS | Xdmf3ReaderT | all
+    open_in_paraview.py --run-coupled COUPLER CASE SCRIPT  # a short coupled run, its bead index
+    --reader XDMFReader (default) | Xdmf3ReaderS | Xdmf3ReaderT | a comma list | all
 """
 import argparse
 import os
@@ -88,6 +89,15 @@ def check(xdmf, reader_name, errors):
     for (fname, t), names in zip(snaps, grid_names):
         reader.UpdatePipeline(t)
         out = reader.GetClientSideObject().GetOutputDataObject(0)
+        if not names:
+            # An empty collection: a snapshot without beads (a dynamic bead set). Zero points; the
+            # readers give empty data no time of its own (it keeps the previous step's).
+            with h5py.File(os.path.join(folder, fname), "r") as h:
+                n = sum(h[k]["position"].shape[0] for k in h if "position" in h[k])
+            got = sum(ds.GetNumberOfPoints() for ds in leaves(out))
+            if n != 0 or got != 0:
+                fail(f"t = {t}: the index has no point set, HDF5 has {n} points, ParaView {got}")
+            continue
         got_t = out.GetInformation().Get(vtkDataObject.DATA_TIME_STEP())
         if got_t is None or abs(got_t - t) > 1e-12 * max(1.0, t):
             fail(f"asked for t = {t}, the pipeline returned t = {got_t}")
@@ -133,15 +143,24 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("paths", nargs="*", help="run folders or .xdmf files")
     ap.add_argument("--run", nargs=2, metavar=("PROGRAM", "CASE"), help="run CASE to t = 0.05 s first")
-    ap.add_argument("--reader", default="XDMFReader", choices=READERS + ("all",))
+    ap.add_argument("--run-coupled", nargs=3, metavar=("COUPLER", "CASE", "DEM_SCRIPT"),
+                    help="run a coupled CASE with DEM_SCRIPT to t = 0.009 s first (its environment as given)")
+    ap.add_argument("--reader", default="XDMFReader", help="one of " + ", ".join(READERS) + ", a comma list, or all")
     args = ap.parse_args()
-    readers = READERS if args.reader == "all" else (args.reader,)
+    readers = READERS if args.reader == "all" else tuple(args.reader.split(","))
+    if any(r not in READERS for r in readers):
+        ap.error(f"--reader {args.reader}: choose from {', '.join(READERS)} or all")
     with tempfile.TemporaryDirectory() as tmp:
         paths = list(args.paths)
         if args.run:
             subprocess.run([args.run[0], "run", args.run[1], "--out", tmp, "--end", "0.05", "--set",
                             "output.interval=0.01", "--set", "output.start=0", "-q"], check=True)
             paths.append(tmp)
+        if args.run_coupled:
+            out = os.path.join(tmp, "coupled")
+            subprocess.run([args.run_coupled[0], "run", args.run_coupled[1], "--dem", args.run_coupled[2], "--out", out,
+                            "--end", "0.009", "--set", "output.interval=0.002", "--threads", "1", "--quiet"], check=True)
+            paths.append(os.path.join(out, "beads.xdmf"))
         files = []
         for p in paths:
             files += sorted(os.path.join(p, f) for f in os.listdir(p) if f.endswith(".xdmf")) \

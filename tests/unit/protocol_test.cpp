@@ -33,7 +33,7 @@ Hello sample_hello(bool shm) {
 TEST(Protocol, HeaderLayoutIsLittleEndianSDEM) {
   auto m = encode_bye(0, 5);
   ASSERT_EQ(m.size(), 16u + 8u);
-  const unsigned char expect[] = {'S', 'D', 'E', 'M', 1, 0, 6, 0, 5, 0, 0, 0, 8, 0, 0, 0};
+  const unsigned char expect[] = {'S', 'D', 'E', 'M', 2, 0, 6, 0, 5, 0, 0, 0, 8, 0, 0, 0};
   EXPECT_EQ(std::memcmp(m.data(), expect, 16), 0);
 }
 
@@ -108,6 +108,48 @@ TEST(Protocol, StepAndStateRoundTripCarryExactDoubles) {
   EXPECT_EQ(decode_step(encode_step(sf2, {}, 5), n).force_bytes.size(), 0u);
 }
 
+// Dynamic sets: STATE's tail (left indices, joined beads) round-trips exactly, in both modes;
+// bad lists (not ascending, out of range, more left than beads, wrong length) are refused.
+TEST(Protocol, StateCarriesSetChanges) {
+  const std::uint32_t n = 3;
+  std::vector<double> a(3 * n, 0.5);
+  const std::vector<std::uint32_t> left{0, 2};
+  const std::vector<JoinedBead> joined{{17, 1e-3, 4.2e-6, {0.1, 0.2, 0.3}, {-1, 2, -3}, {4, 5, 6}}};
+  for (bool shm : {false, true}) {
+    StateFixed f{0.1, 0.1, 0, 0, 7, n, shm ? kFlagShm : 0u, 2, 1};
+    auto m = shm ? encode_state(f, {}, {}, {}, {}, 1, StateChanges{left, joined})
+                 : encode_state(f, a, a, a, a, 1, StateChanges{left, joined});
+    EXPECT_EQ(m.size(), 16 + 56 + (shm ? 0 : 4 * 9 * 8) + 2 * 4 + 96);
+    auto v = decode_state(m, n);
+    EXPECT_EQ(v.left, left);
+    ASSERT_EQ(v.fixed.n_joined, 1u);
+    const auto j = v.joined(0);
+    EXPECT_EQ(j.body_id, 17);
+    EXPECT_EQ(j.mass_kg, 4.2e-6);
+    EXPECT_EQ(j.velocity_m_s[2], -3.0);
+    EXPECT_EQ(j.angular_velocity_rad_s[0], 4.0);
+  }
+  auto kind = [&](std::vector<std::uint32_t> l, std::uint32_t nb) {
+    StateFixed f{0.1, 0.1, 0, 0, 7, nb, kFlagShm, static_cast<std::uint32_t>(l.size()), 0};
+    try {
+      decode_state(encode_state(f, {}, {}, {}, {}, 1, StateChanges{l, {}}), nb);
+    } catch (const ProtocolError& e) {
+      return e.kind();
+    }
+    return K::truncated;  // "no error": not a kind these cases can give
+  };
+  EXPECT_EQ(kind({1, 0}, 3), K::bad_value);     // not ascending
+  EXPECT_EQ(kind({0, 3}, 3), K::bad_value);     // out of range
+  EXPECT_EQ(kind({0, 1, 2, 2}, 3), K::bad_value);  // more left than beads
+  StateFixed f{0.1, 0.1, 0, 0, 7, n, kFlagShm, 1, 0};
+  EXPECT_THROW(encode_state(f, {}, {}, {}, {}, 1, StateChanges{left, {}}), ProtocolError);  // n_left != list
+  auto m = encode_state(StateFixed{0.1, 0.1, 0, 0, 7, n, kFlagShm, 0, 0}, {}, {}, {}, {}, 1);
+  m.resize(m.size() + 4);  // a left entry the header does not count
+  std::uint32_t pb = 56 + 4;
+  std::memcpy(m.data() + 12, &pb, 4);
+  EXPECT_THROW(decode_state(m, n), ProtocolError);
+}
+
 TEST(Protocol, ErrorAndByeRoundTrip) {
   const std::string tb = "Traceback (most recent call last):\n  File \"x.py\"\nValueError: boom";
   EXPECT_EQ(decode_error(encode_error(tb, 9)), tb);
@@ -151,13 +193,13 @@ TEST(Protocol, RejectsBadMagic) {
 
 TEST(Protocol, RejectsOtherVersionWithClearText) {
   auto m = encode_bye(0, 0);
-  m[4] = std::byte{2};
+  m[4] = std::byte{1};  // a v1 peer (before dynamic sets): refused, both versions named
   try {
     read_header(m);
     FAIL();
   } catch (const ProtocolError& e) {
     EXPECT_EQ(e.kind(), K::bad_version);
-    EXPECT_NE(std::string(e.what()).find("peer speaks v2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("peer speaks v1, this side speaks v2"), std::string::npos) << e.what();
   }
 }
 

@@ -162,6 +162,9 @@ GatheredDemPeer::GatheredDemPeer(const Factory& make, MPI_Comm comm) {
     inner_ = make();
     if (!inner_) return;
     const DemPeer& p = *inner_;
+    if (p.dynamic_set())
+      throw std::runtime_error("the DEM script (" + p.description() + ") calls bridge.run(dynamic=True): dynamic bead "
+                               "sets are not supported on MPI ranks (sphdem-coupler-mpi); run it with sphdem-coupler");
     hs.put<std::int32_t>(p.dim());
     hs.put<std::uint64_t>(p.n_beads());
     for (const auto& b : p.beads()) {

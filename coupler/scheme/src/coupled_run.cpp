@@ -129,9 +129,18 @@ void BeadWriter::write_xdmf() const {
   const std::string path = (fs::path(dir_) / "beads.xdmf").string();
   {
     std::ostringstream o;
+    o << std::setprecision(15);  // times as the fluid index writes them (it wrote 6 digits: 0.00907692)
     o << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
       << "<Grid Name=\"beads\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (const auto& e : entries_) {
+      if (e.n == 0) {
+        // No beads (a dynamic set, all gone or none yet): an empty spatial collection. ParaView's
+        // XDMFReader and Xdmf3ReaderS read it as zero points; a Uniform grid of zero-length HDF5
+        // items fails in XDMFReader ("Error in Update() of Geometry", no points object).
+        o << " <Grid Name=\"beads\" GridType=\"Collection\" CollectionType=\"Spatial\">\n  <Time Value=\"" << e.time
+          << "\"/>\n </Grid>\n";
+        continue;
+      }
       const auto item = [&](const char* f, bool vec) {
         std::ostringstream s;
         s << "<DataItem Dimensions=\"" << e.n << (vec ? " 3" : "")
@@ -199,7 +208,7 @@ std::string series_header(const CoupledSolver& cs) {
   o << "# sphdem-coupler time series; 2D fluid totals are multiplied by the slab thickness " << cs.slab_thickness()
     << " m (3D units)\n"
     << "t_s,fluid_ke_J,bead_ke_J,fluid_px,fluid_py,fluid_pz,bead_px,bead_py,bead_pz,"
-       "impulse_mismatch,sph_steps,bead_vx_mean,bead_vy_mean,bead_vz_mean,bead_y_mean\n";
+       "impulse_mismatch,sph_steps,bead_vx_mean,bead_vy_mean,bead_vz_mean,bead_y_mean,n_beads\n";
   return o.str();
 }
 
@@ -413,7 +422,7 @@ CoupledRunSummary run_coupled(CoupledSolver& cs, const CoupledRunOptions& opt, s
     series << cs.time() << ',' << fke << ',' << cs.bead_ke() << ',' << fm[0] << ','
            << fm[1] << ',' << fm[2] << ',' << bm[0] << ',' << bm[1] << ',' << bm[2] << ','
            << (last ? last->mismatch : 0.0) << ',' << (last ? last->sph_steps : 0) << ',' << vm[0]
-           << ',' << vm[1] << ',' << vm[2] << ',' << ym << '\n';
+           << ',' << vm[1] << ',' << vm[2] << ',' << ym << ',' << nb << '\n';
     series.flush();
     ++series_rows;
   };

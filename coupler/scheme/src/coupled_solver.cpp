@@ -62,7 +62,7 @@ CoupledSolver::CoupledSolver(sph::Simulation& sim, DemPeer* peer, CouplingParams
   rho_f_ = p.rho0;
   for (int d = 0; d < 3; ++d) gravity_on_ = gravity_on_ || cp_.gravity[d] != 0.0;
   n_sph_nominal_ = cp_.sph_substeps;
-  if (peer_ && peer_->n_beads() == 0) peer_ = nullptr;
+  if (peer_ && peer_->n_beads() == 0 && !peer_->dynamic_set()) peer_ = nullptr;
   if (peer_) {
     if (peer_->dim() != dim_)
       throw sph::CaseError(p.source + ": key 'case.dimension' is " + std::to_string(dim_) + " but the DEM side (" +
@@ -76,7 +76,21 @@ CoupledSolver::CoupledSolver(sph::Simulation& sim, DemPeer* peer, CouplingParams
     const std::size_t n = peer_->n_beads();
     double dsum = 0;
     for (const auto& b : peer_->beads()) dsum += 2 * b.radius;
+    if (dim_ == 2 && n == 0 && !(cp_.slab_thickness > 0))
+      throw sph::CaseError(p.source + ": the DEM side (" + peer_->description() + ") starts a dynamic bead set with no "
+                           "beads in 2D: set key 'coupling.slab_thickness' (m; the default, the mean bead diameter, "
+                           "needs beads)");
+    // A dynamic set keeps the slab of its start: the fluid's 2D depth does not follow the beads.
     slab_ = dim_ == 2 ? (cp_.slab_thickness > 0 ? cp_.slab_thickness : dsum / n) : 1.0;
+    if (peer_->dynamic_set() && cp_.undisturbed_velocity != "none")
+      throw sph::CaseError(p.source + ": key 'coupling.undisturbed_velocity' is '" + cp_.undisturbed_velocity +
+                           "', but the DEM side (" + peer_->description() + ") runs a dynamic bead set "
+                           "(bridge.run(dynamic=True)): the undisturbed-velocity model keeps per-bead state and "
+                           "supports fixed sets only; use 'none'");
+    if (peer_->dynamic_set() && cp_.scheme != "sequential")
+      throw sph::CaseError(p.source + ": key 'coupling.scheme' is '" + cp_.scheme + "', but the DEM side (" +
+                           peer_->description() + ") runs a dynamic bead set (bridge.run(dynamic=True)): dynamic sets "
+                           "run with the sequential scheme only; use 'sequential'");
     vol_.resize(n);
     vol2_.resize(n);
     for (std::size_t b = 0; b < n; ++b) {
@@ -181,6 +195,7 @@ void CoupledSolver::build_bead_grid() {
       glo_[d] = std::min(glo_[d], x_[3 * b + d]);
       hi[d] = std::max(hi[d], x_[3 * b + d]);
     }
+  if (n == 0) glo_ = hi = p.lo;  // an empty dynamic set: one cell, no beads
   // Periodic axes: the grid spans the period and wraps; beads anywhere (the DEM side need not
   // wrap them) fall in the cell of their image inside [lo, hi).
   for (int d = 0; d < dim_; ++d)
@@ -401,7 +416,7 @@ void CoupledSolver::record_dem_walls() {
 // The fluid's reaction over the interval: -impulse / dt_couple per bead (per unit depth in 2D).
 void CoupledSolver::set_reaction(std::span<const double> imp) {
   const auto t1 = clk::now();
-  const std::size_t n = peer_->n_beads();
+  const std::size_t n = imp.size() / 3;  // the interval's set (a dynamic set's next one may differ)
   reaction_.assign(3 * n, 0.0);
   imp_abs_ = 0;
   const double scale = 1.0 / (dt_couple_ * slab_);
@@ -419,7 +434,7 @@ void CoupledSolver::set_reaction(std::span<const double> imp) {
 
 // The bead states the DEM side reported at the end of the interval.
 void CoupledSolver::take_bead_states() {
-  const std::size_t n = peer_->n_beads();
+  const std::size_t n = x_.size() / 3;  // the interval's set
   if (have_state_) {  // the largest displacement over the interval (nearest image on periodic axes)
     const auto& p = sim_.params();
     const auto pos = peer_->position();
@@ -476,8 +491,17 @@ void CoupledSolver::take_bead_states() {
 // bead positions known now) on the fluid.
 void CoupledSolver::couple_fluid(const std::vector<double>* fraction_at) {
   const auto t1 = clk::now();
-  const std::size_t n = peer_->n_beads();
+  const std::size_t n = reaction_.size() / 3;  // the interval's set
   sim_.clear_external_forces();
+  // A dynamic set: the reaction of the interval's set is scattered where its forces were computed;
+  // the fluid fraction and the next forces are those of the next set.
+  std::vector<double> x_scatter;
+  const double* x_react = x_force_.data();
+  if (peer_->dynamic_set() && !peer_->set_change().empty()) {
+    x_scatter = x_force_;
+    x_react = x_scatter.data();
+    apply_set_change(peer_->set_change());
+  }
   if (have_state_ && fraction_at) {
     std::vector<double> known = x_;
     x_ = *fraction_at;
@@ -489,7 +513,26 @@ void CoupledSolver::couple_fluid(const std::vector<double>* fraction_at) {
     build_bead_grid();
     if (cp_.fluid_fraction) update_fluid_fraction();
   }
-  if (imp_abs_ > 0) rep_.lost_points = sim_.scatter_forces(x_force_.data(), reaction_.data(), n);
+  if (imp_abs_ > 0) {
+    // Beads that received no fluid force (above a free surface, outside the fluid) have nothing
+    // to give back: left out of the scatter, so that only a force that found no fluid counts as lost.
+    std::size_t zero = 0;
+    for (std::size_t b = 0; b < n; ++b)
+      zero += reaction_[3 * b] == 0 && reaction_[3 * b + 1] == 0 && reaction_[3 * b + 2] == 0;
+    if (zero == 0) {
+      rep_.lost_points = sim_.scatter_forces(x_react, reaction_.data(), n);
+    } else {
+      std::vector<double> xs, rs;
+      xs.reserve(3 * (n - zero));
+      rs.reserve(3 * (n - zero));
+      for (std::size_t b = 0; b < n; ++b)
+        if (reaction_[3 * b] != 0 || reaction_[3 * b + 1] != 0 || reaction_[3 * b + 2] != 0) {
+          xs.insert(xs.end(), x_react + 3 * b, x_react + 3 * b + 3);
+          rs.insert(rs.end(), &reaction_[3 * b], &reaction_[3 * b] + 3);
+        }
+      rep_.lost_points = sim_.scatter_forces(xs.data(), rs.data(), n - zero);
+    }
+  }
   if (self_) advance_self_model(reaction_);
   rep_.scheme_wall_s += secs_since(t1);
 }
@@ -615,6 +658,53 @@ const IntervalReport& CoupledSolver::advance() {
   tot_sph_ += rep_.sph_wall_s;
   tot_scheme_ += rep_.scheme_wall_s;
   return rep_;
+}
+
+// A dynamic set's change at the end of an interval: the bead arrays lose the beads that left
+// (order kept) and gain the joined ones (their state as reported; no force yet: they were not
+// coupled in the interval they were appended in).
+void CoupledSolver::apply_set_change(const BeadSetChange& c) {
+  const auto& p = sim_.params();
+  const std::size_t n_old = vol_.size();
+  std::vector<char> keep(n_old, 1);
+  for (auto j : c.left) keep[j] = 0;
+  auto compact = [&](std::vector<double>& a, std::size_t w) {
+    if (a.size() != w * n_old) return;
+    std::size_t o = 0;
+    for (std::size_t b = 0; b < n_old; ++b)
+      if (keep[b]) {
+        for (std::size_t k = 0; k < w; ++k) a[w * o + k] = a[w * b + k];
+        ++o;
+      }
+    a.resize(w * o);
+  };
+  for (auto* a : {&x_, &v_, &f_, &u_b_, &u_self_, &x_force_}) compact(*a, 3);
+  for (auto* a : {&eps_b_, &vol_, &vol2_, &slip_}) compact(*a, 1);
+  for (std::size_t j = 0; j < c.joined.size(); ++j) {
+    const auto& b = c.joined[j];
+    for (int d = 0; d < dim_; ++d)
+      if (2 * b.radius > p.hi[d] - p.lo[d])
+        throw sph::CaseError(p.source + ": bead " + std::to_string(b.id) + " joining the DEM side's dynamic set (" +
+                             peer_->description() + ") has diameter " + std::to_string(2 * b.radius) +
+                             " m, larger than the domain along axis " + std::to_string(d) + " (" +
+                             std::to_string(p.hi[d] - p.lo[d]) + " m)");
+    for (int k = 0; k < 3; ++k) {
+      x_.push_back(c.x[3 * j + k]);
+      v_.push_back(c.v[3 * j + k]);
+      x_force_.push_back(c.x[3 * j + k]);
+      f_.push_back(0.0);
+      u_b_.push_back(0.0);
+      u_self_.push_back(0.0);
+    }
+    const double vol = 4.0 / 3.0 * std::numbers::pi * b.radius * b.radius * b.radius;
+    vol_.push_back(vol);
+    vol2_.push_back(dim_ == 2 ? vol / slab_ : vol);
+    eps_b_.push_back(1.0);
+    slip_.push_back(0.0);
+  }
+  if (vol_.size() != peer_->n_beads())
+    throw std::logic_error("coupler: the bead arrays hold " + std::to_string(vol_.size()) + " beads after the set "
+                           "change, the DEM side " + std::to_string(peer_->n_beads()));
 }
 
 CouplerState CoupledSolver::state() const {

@@ -57,6 +57,11 @@ FakeDemPeer::FakeDemPeer(std::vector<FakeBead> beads, FakeDemOptions o) : o_(o) 
   }
 }
 
+const BeadSetChange& DemPeer::set_change() const {
+  static const BeadSetChange none;
+  return none;
+}
+
 std::vector<std::string> DemPeer::save_state(const std::string&, double) {
   throw std::runtime_error("the DEM side (" + description() + ") cannot save its state");
 }

@@ -56,9 +56,33 @@ DemProcessPeer::DemProcessPeer(transport::DemProcessOptions o, DemSubStepPolicy 
   for (const auto& b : p_->beads()) info_.push_back({b.body_id, b.radius_m, b.mass_kg});
 }
 
-void DemProcessPeer::step(double t_start) { translated([&] { p_->step(t_start); }); }
+void DemProcessPeer::step(double t_start) {
+  translated([&] { p_->step(t_start); });
+  take_set_change();
+}
 void DemProcessPeer::begin_step(double t_start) { translated([&] { p_->begin_step(t_start); }); }
-void DemProcessPeer::finish_step() { translated([&] { p_->finish_step(); }); }
+void DemProcessPeer::finish_step() {
+  translated([&] { p_->finish_step(); });
+  take_set_change();
+}
+
+// A dynamic set: the change the last STATE carried, and beads() as the next set.
+void DemProcessPeer::take_set_change() {
+  if (!p_->dynamic()) return;
+  change_.left = p_->left();
+  change_.joined.clear();
+  change_.x.clear();
+  change_.v.clear();
+  for (const auto& j : p_->joined()) {
+    change_.joined.push_back({j.bead.body_id, j.bead.radius_m, j.bead.mass_kg});
+    change_.x.insert(change_.x.end(), j.position_m.begin(), j.position_m.end());
+    change_.v.insert(change_.v.end(), j.velocity_m_s.begin(), j.velocity_m_s.end());
+  }
+  if (!change_.empty()) {
+    info_.clear();
+    for (const auto& b : p_->beads()) info_.push_back({b.body_id, b.radius_m, b.mass_kg});
+  }
+}
 void DemProcessPeer::shutdown() { translated([&] { p_->shutdown(); }); }
 std::vector<std::string> DemProcessPeer::save_state(const std::string& prefix, double t) {
   return translated([&] { return p_->checkpoint(prefix, t); });

@@ -265,22 +265,28 @@ void DemProcess::handshake() {
   if (shm != (opts_.mode == ExchangeMode::shm))
     reject(std::string("exchange mode: coupler asked for ") + (opts_.mode == ExchangeMode::shm ? "shm" : "inline") +
            ", bridge uses " + (shm ? "shm" : "inline"));
-  if (hf.n_beads == 0) reject("the bridge reports zero beads");
+  const bool dynamic = hf.flags & protocol::kFlagDynamic;
+  if (hf.n_beads == 0 && !dynamic) reject("the bridge reports zero beads");
+  if (dynamic && hf.max_beads < hf.n_beads)
+    reject("the bridge reports " + std::to_string(hf.n_beads) + " beads and a capacity (max_beads) of " +
+           std::to_string(hf.max_beads));
 
   dim_ = hf.dim;
   dt_crit_s_ = hf.dem_dt_crit_s;
   hello_flags_ = hf.flags;
+  max_beads_ = dynamic ? hf.max_beads : hf.n_beads;
   beads_.resize(hf.n_beads);
+  n_interval_ = beads_.size();
   if (shm) {
     try {
-      seg_ = SharedSegment::open(shm_path_, hf.n_beads);
+      seg_ = SharedSegment::open(shm_path_, max_beads_);
     } catch (const std::exception& e) {
       reject(e.what());
     }
     auto id = seg_.body_id();
     auto r = seg_.radius_m();
     auto m = seg_.mass_kg();
-    for (std::size_t i = 0; i < beads_.size(); ++i) beads_[i] = {id[i], r[i], m[i]};
+    for (std::size_t i = 0; i < beads_.size(); ++i) beads_[i] = {id[i], r[i], m[i]};  // the first n of max_beads
   } else {
     for (std::size_t i = 0; i < beads_.size(); ++i)
       beads_[i] = {hello.beads[i].body_id, hello.beads[i].radius_m, hello.beads[i].mass_kg};
@@ -330,22 +336,26 @@ void DemProcess::handshake() {
 }
 
 // ---------------------------------------------------------------------------------------------
+// In shm mode the segment holds max_beads rows (a fixed set: n); the first n are the set's.
 std::span<double> DemProcess::fluid_force_N() {
-  if (seg_.mapped()) return seg_.force_N();
+  if (seg_.mapped()) return seg_.force_N().first(3 * beads_.size());
   return force_;
 }
 std::span<const double> DemProcess::position_m() const {
-  return seg_.mapped() ? const_cast<SharedSegment&>(seg_).position_m() : std::span<const double>(pos_);
+  return seg_.mapped() ? const_cast<SharedSegment&>(seg_).position_m().first(3 * n_interval_)
+                       : std::span<const double>(pos_);
 }
 std::span<const double> DemProcess::velocity_m_s() const {
-  return seg_.mapped() ? const_cast<SharedSegment&>(seg_).velocity_m_s() : std::span<const double>(vel_);
+  return seg_.mapped() ? const_cast<SharedSegment&>(seg_).velocity_m_s().first(3 * n_interval_)
+                       : std::span<const double>(vel_);
 }
 std::span<const double> DemProcess::angular_velocity_rad_s() const {
-  return seg_.mapped() ? const_cast<SharedSegment&>(seg_).angular_velocity_rad_s()
+  return seg_.mapped() ? const_cast<SharedSegment&>(seg_).angular_velocity_rad_s().first(3 * n_interval_)
                        : std::span<const double>(angvel_);
 }
 std::span<const double> DemProcess::impulse_N_s() const {
-  return seg_.mapped() ? const_cast<SharedSegment&>(seg_).impulse_N_s() : std::span<const double>(impulse_);
+  return seg_.mapped() ? const_cast<SharedSegment&>(seg_).impulse_N_s().first(3 * n_interval_)
+                       : std::span<const double>(impulse_);
 }
 
 void DemProcess::begin_step(double t_s) {
@@ -392,6 +402,11 @@ void DemProcess::finish_step() {
     auto v = protocol::decode_state(msg, static_cast<std::uint32_t>(beads_.size()));
     if (bool(v.fixed.flags & protocol::kFlagShm) != seg_.mapped())
       fail(Cause::protocol_error, "STATE exchange mode differs from the negotiated one");
+    const std::size_t n = beads_.size();
+    n_interval_ = n;
+    if (!seg_.mapped() && pos_.size() != 3 * n) {  // a dynamic set changed at the last STATE
+      pos_.assign(3 * n, 0.0), vel_.assign(3 * n, 0.0), angvel_.assign(3 * n, 0.0), impulse_.assign(3 * n, 0.0);
+    }
     if (!seg_.mapped()) {
       v.copy(protocol::StateArray::position_m, pos_);
       v.copy(protocol::StateArray::velocity_m_s, vel_);
@@ -399,12 +414,58 @@ void DemProcess::finish_step() {
       v.copy(protocol::StateArray::impulse_N_s, impulse_);
     }
     last_state_ = v.fixed;
+    left_.clear();
+    joined_.clear();
+    if (v.fixed.n_left || v.fixed.n_joined) apply_set_change(v);
   } catch (const protocol::ProtocolError& e) {
     fail(Cause::protocol_error, std::string("bad STATE: ") + e.what());
   }
   last_round_trip_s_ = std::chrono::duration<double>(Clock::now() - step_sent_).count();
   max_step_wall_s_ = std::max(max_step_wall_s_, last_round_trip_s_);
   t_s_ = last_state_.t_s;
+}
+
+// A dynamic set's change (STATE's left indices and joined beads): beads_ becomes the next set.
+void DemProcess::apply_set_change(const protocol::StateView& v) {
+  if (!dynamic())
+    fail(Cause::protocol_error, "STATE: the bridge reports " + std::to_string(v.fixed.n_left) + " beads left and " +
+                                    std::to_string(v.fixed.n_joined) +
+                                    " joined, but its HELLO announced a fixed set (no dynamic flag)");
+  const std::size_t n_next = beads_.size() - v.fixed.n_left + v.fixed.n_joined;
+  if (n_next > max_beads_)
+    fail(Cause::protocol_error, "STATE: the set would hold " + std::to_string(n_next) + " beads, more than the " +
+                                    std::to_string(max_beads_) + " (max_beads) of its HELLO");
+  left_ = v.left;
+  std::vector<BeadInfo> next;
+  next.reserve(n_next);
+  std::size_t k = 0;
+  for (std::size_t b = 0; b < beads_.size(); ++b) {
+    if (k < left_.size() && left_[k] == b) { ++k; continue; }
+    next.push_back(beads_[b]);
+  }
+  joined_.resize(v.fixed.n_joined);
+  for (std::size_t j = 0; j < joined_.size(); ++j) {
+    const auto jb = v.joined(j);
+    auto& o = joined_[j];
+    o.bead = {jb.body_id, jb.radius_m, jb.mass_kg};
+    for (int d = 0; d < 3; ++d) {
+      o.position_m[d] = jb.position_m[d];
+      o.velocity_m_s[d] = jb.velocity_m_s[d];
+      o.angular_velocity_rad_s[d] = jb.angular_velocity_rad_s[d];
+    }
+    bool finite = std::isfinite(jb.radius_m) && std::isfinite(jb.mass_kg);
+    for (int d = 0; d < 3; ++d) finite = finite && std::isfinite(jb.position_m[d]) && std::isfinite(jb.velocity_m_s[d]);
+    if (!finite || !(jb.radius_m > 0) || !(jb.mass_kg > 0)) {
+      std::ostringstream m;
+      m << "STATE: joining bead (YADE body " << jb.body_id << ") has radius " << jb.radius_m << " m, mass "
+        << jb.mass_kg << " kg, position (" << jb.position_m[0] << ", " << jb.position_m[1] << ", "
+        << jb.position_m[2] << ") m; radius and mass must be finite and > 0, the state finite";
+      fail(Cause::protocol_error, m.str());
+    }
+    next.push_back(o.bead);
+  }
+  beads_ = std::move(next);
+  if (!seg_.mapped()) force_.assign(3 * beads_.size(), 0.0);
 }
 
 std::vector<std::string> DemProcess::checkpoint(const std::string& prefix, double t_s) {

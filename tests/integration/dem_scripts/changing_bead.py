@@ -12,6 +12,8 @@ coupler, a message naming the bead). $SPHDEM_CHANGE picks the change, $SPHDEM_CH
   release     the bead is a member of a two-sphere clump (its partner not coupled), released
   handshake   radius x 1.5 from a thread, after the HELLO and before the first STEP
   other       erases a sphere that is not coupled (allowed: the run goes on)
+$SPHDEM_DYNAMIC=1 runs the same with bridge.run(dynamic=True): an erased bead leaves the set and
+the run goes on; the other changes are still refused.
 """
 import os
 import threading
@@ -74,4 +76,4 @@ if change == "handshake":
         print("changing_bead: radius changed after the HELLO", flush=True)
     threading.Thread(target=after_hello, daemon=True).start()
 
-bridge.run(bead_ids=[bead], dim=2, dt_crit=1.0)
+bridge.run(bead_ids=[bead], dim=2, dt_crit=1.0, dynamic=os.environ.get("SPHDEM_DYNAMIC", "0") == "1")

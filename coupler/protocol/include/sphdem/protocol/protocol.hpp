@@ -1,6 +1,7 @@
-// Wire protocol v1 between the coupler and the DEM bridge (docs/coupling-protocol.md), with the
+// Wire protocol v2 between the coupler and the DEM bridge (docs/coupling-protocol.md), with the
 // checkpoint extension (CHECKPOINT / CHECKPOINTED, only to a bridge whose HELLO sets
-// kFlagCanCheckpoint, so either side may be older).
+// kFlagCanCheckpoint) and dynamic bead sets (HELLO kFlagDynamic: STATE carries the beads that
+// left and joined; v2 added these, a v1 peer is refused at the header check).
 // Plain packed little-endian structs; every decode checks magic, version, type and exact size,
 // because a silent misread of a force array would corrupt the physics without any symptom.
 #pragma once
@@ -20,16 +21,19 @@
 namespace sphdem::protocol {
 
 static_assert(std::endian::native == std::endian::little,
-              "protocol v1 is little-endian and encoded by memcpy");
+              "the protocol is little-endian and encoded by memcpy");
 
 inline constexpr std::uint32_t kMagic = 0x4D454453u;  // bytes "SDEM" read as LE u32
-inline constexpr std::uint16_t kVersion = 1;
+inline constexpr std::uint16_t kVersion = 2;
 inline constexpr std::uint32_t kUnitsSI = 1;         // m, kg, s, N
 inline constexpr std::uint32_t kFlagShm = 1u << 0;   // bead arrays live in the shared segment
 // HELLO only: the bridge understands CHECKPOINT (saves its DEM state on request).
 inline constexpr std::uint32_t kFlagCanCheckpoint = 1u << 1;
 // HELLO only: the bridge loaded a saved DEM state (restart) instead of running from the script's scene.
 inline constexpr std::uint32_t kFlagRestored = 1u << 2;
+// HELLO only: the coupled set may change between intervals (bridge.run(dynamic=True)); HELLO's
+// max_beads is the capacity of the shared arrays, STATE carries left indices and joined beads.
+inline constexpr std::uint32_t kFlagDynamic = 1u << 3;
 
 enum class MsgType : std::uint16_t {
   hello = 1,    // bridge -> coupler
@@ -73,7 +77,7 @@ struct HelloFixed {
   std::uint32_t flags;             // kFlagShm: static arrays are in the segment, none inline
   double dem_dt_crit_s;            // DEM critical time step [s]; <= 0 means unknown
   std::uint32_t bridge_pid;        // for diagnostics only
-  std::uint32_t reserved;
+  std::uint32_t max_beads;         // kFlagDynamic: most beads the set may hold (segment capacity); else 0
 };
 struct BeadStatic {                // inline HELLO only, one per bead
   std::int64_t body_id;            // YADE body id
@@ -107,9 +111,23 @@ struct StateFixed {
   double step_wall_s;              // wall time inside O.step() for this interval [s]
   double bridge_wall_s;            // wall time from STEP received to STATE sent [s]
   std::uint64_t yade_iter;         // O.iter after the interval
-  std::uint32_t n_beads;
+  std::uint32_t n_beads;           // the set of the interval (the STEP's)
   std::uint32_t flags;             // kFlagShm: arrays are in the segment, not inline
-  // inline, each [n_beads][3]: position_m, velocity_m_s, angular_velocity_rad_s, impulse_N_s
+  std::uint32_t n_left;            // beads of the interval's set that left it (erased), dynamic sets only
+  std::uint32_t n_joined;          // beads that join the set for the next interval, dynamic sets only
+  // inline, each [n_beads][3]: position_m, velocity_m_s, angular_velocity_rad_s, impulse_N_s;
+  // then (both modes) u32 left[n_left] (indices into the interval's set, ascending), then
+  // JoinedBead[n_joined]. The next set: the interval's without the left ones (order kept), then
+  // the joined ones in their order.
+};
+
+struct JoinedBead {                // STATE tail, one per bead joining the set
+  std::int64_t body_id;            // YADE body id
+  double radius_m;                 // [m] (clump: volume-equivalent)
+  double mass_kg;                  // [kg]
+  double position_m[3];            // [m] at the end of the interval
+  double velocity_m_s[3];          // [m/s]
+  double angular_velocity_rad_s[3];  // [rad/s]
 };
 
 struct ErrorFixed {
@@ -142,7 +160,8 @@ static_assert(sizeof(HelloFixed) == 32);
 static_assert(sizeof(BeadStatic) == 24);
 static_assert(sizeof(WelcomeFixed) == 32);
 static_assert(sizeof(StepFixed) == 40);
-static_assert(sizeof(StateFixed) == 48);
+static_assert(sizeof(StateFixed) == 56);
+static_assert(sizeof(JoinedBead) == 96);
 static_assert(sizeof(ErrorFixed) == 8);
 static_assert(sizeof(ByeFixed) == 8);
 static_assert(sizeof(CheckpointFixed) == 16);
@@ -359,35 +378,74 @@ inline StepView decode_step(ByteView msg, std::uint32_t n_beads_expected) {
 // STATE: four inline [n][3] arrays, in the order of StateArray
 enum class StateArray { position_m = 0, velocity_m_s = 1, angular_velocity_rad_s = 2, impulse_N_s = 3 };
 
+// The set change a STATE carries (dynamic sets; empty otherwise).
+struct StateChanges {
+  std::span<const std::uint32_t> left;  // ascending indices into the interval's set
+  std::span<const JoinedBead> joined;
+};
+
 inline Bytes encode_state(const StateFixed& f, std::span<const double> pos, std::span<const double> vel,
                           std::span<const double> angvel, std::span<const double> impulse,
-                          std::uint32_t seq) {
+                          std::uint32_t seq, StateChanges ch = {}) {
   const bool shm = f.flags & kFlagShm;
   const std::size_t nd = shm ? 0 : std::size_t(f.n_beads) * 3;
   if (!shm && (pos.size() != nd || vel.size() != nd || angvel.size() != nd || impulse.size() != nd))
     throw ProtocolError(ProtocolError::Kind::bad_size, "STATE: arrays are not n_beads*3");
-  auto out = detail::begin(MsgType::state, seq, sizeof f + kStateArrays * nd * sizeof(double));
+  if (ch.left.size() != f.n_left || ch.joined.size() != f.n_joined)
+    throw ProtocolError(ProtocolError::Kind::bad_size, "STATE: left/joined lists differ from n_left/n_joined");
+  auto out = detail::begin(MsgType::state, seq, sizeof f + kStateArrays * nd * sizeof(double) +
+                                                    ch.left.size() * 4 + ch.joined.size() * sizeof(JoinedBead));
   detail::append(out, &f, sizeof f);
   if (!shm)
     for (auto a : {pos, vel, angvel, impulse}) detail::append(out, a.data(), nd * sizeof(double));
+  detail::append(out, ch.left.data(), ch.left.size() * 4);
+  detail::append(out, ch.joined.data(), ch.joined.size() * sizeof(JoinedBead));
   return out;
 }
 
 struct StateView {
   StateFixed fixed{};
   std::span<const std::byte> arrays;  // inline only: 4 arrays of n*3 doubles, maybe unaligned
+  std::vector<std::uint32_t> left;    // checked: ascending, each < n_beads
+  std::span<const std::byte> joined_bytes;  // n_joined JoinedBead, maybe unaligned
   // Copies one inline array into dst (n*3 doubles).
   void copy(StateArray a, std::span<double> dst) const {
     const std::size_t nb = dst.size() * sizeof(double);
     if (nb == 0) return;  // zero beads: dst.data() may be null, which memcpy must not get
     std::memcpy(dst.data(), arrays.data() + static_cast<std::size_t>(a) * nb, nb);
   }
+  JoinedBead joined(std::size_t k) const { return detail::load<JoinedBead>(joined_bytes, k * sizeof(JoinedBead)); }
 };
 
 inline StateView decode_state(ByteView msg, std::uint32_t n_beads_expected) {
-  auto [fixed, bytes] =
-      detail::decode_bead_message<StateFixed>(msg, MsgType::state, "STATE", n_beads_expected, kStateArrays);
-  return StateView{fixed, bytes};
+  using K = ProtocolError::Kind;
+  auto h = expect(msg, MsgType::state);
+  if (h.payload_bytes < sizeof(StateFixed))
+    throw ProtocolError(K::bad_size, detail::size_msg("STATE", h.payload_bytes, sizeof(StateFixed)));
+  StateView v;
+  v.fixed = detail::load<StateFixed>(payload(msg), 0);
+  if (v.fixed.n_beads != n_beads_expected)
+    throw ProtocolError(K::bad_value, "STATE: n_beads " + std::to_string(v.fixed.n_beads) + ", expected " +
+                                          std::to_string(n_beads_expected));
+  const bool shm = v.fixed.flags & kFlagShm;
+  const std::size_t nd = shm ? 0 : kStateArrays * std::size_t(n_beads_expected) * 3 * sizeof(double);
+  const std::size_t want = sizeof(StateFixed) + nd + std::size_t(v.fixed.n_left) * 4 +
+                           std::size_t(v.fixed.n_joined) * sizeof(JoinedBead);
+  if (h.payload_bytes != want) throw ProtocolError(K::bad_size, detail::size_msg("STATE", h.payload_bytes, want));
+  if (v.fixed.n_left > v.fixed.n_beads)
+    throw ProtocolError(K::bad_value, "STATE: " + std::to_string(v.fixed.n_left) + " beads left a set of " +
+                                          std::to_string(v.fixed.n_beads));
+  const auto p = payload(msg);
+  v.arrays = p.subspan(sizeof(StateFixed), nd);
+  v.left.resize(v.fixed.n_left);
+  if (!v.left.empty()) std::memcpy(v.left.data(), p.data() + sizeof(StateFixed) + nd, v.left.size() * 4);
+  for (std::size_t k = 0; k < v.left.size(); ++k)
+    if (v.left[k] >= v.fixed.n_beads || (k > 0 && v.left[k] <= v.left[k - 1]))
+      throw ProtocolError(K::bad_value, "STATE: left index " + std::to_string(v.left[k]) + " (entry " +
+                                            std::to_string(k) + ") is not ascending below n_beads " +
+                                            std::to_string(v.fixed.n_beads));
+  v.joined_bytes = p.subspan(sizeof(StateFixed) + nd + v.left.size() * 4);
+  return v;
 }
 
 // ---------------------------------------------------------------------------------------------

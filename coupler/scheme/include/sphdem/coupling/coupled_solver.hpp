@@ -161,7 +161,8 @@ class CoupledSolver {
   long intervals() const { return intervals_; }
   double dt_couple() const { return dt_couple_; }
   double slab_thickness() const { return slab_; }
-  bool has_beads() const { return peer_ != nullptr && peer_->n_beads() > 0; }
+  // A peer with beads, or with a dynamic set (which may be empty for a while).
+  bool has_beads() const { return peer_ != nullptr && (peer_->n_beads() > 0 || peer_->dynamic_set()); }
   // False until the DEM side has reported bead states (YADE: after the first interval).
   bool has_bead_state() const { return have_state_; }
   sph::Simulation& sim() { return sim_; }
@@ -217,6 +218,7 @@ class CoupledSolver {
 
  private:
   void compute_bead_forces();
+  void apply_set_change(const BeadSetChange& c);
   void advance_self_model(const std::vector<double>& reaction);
   void update_fluid_fraction();
   void set_fluid_fraction(const double* f);  // on the fluid, in the case's fluid_fraction_form

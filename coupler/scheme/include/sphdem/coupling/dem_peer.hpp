@@ -53,6 +53,15 @@ struct PeerBead {
   double mass = 0;      // kg
 };
 
+// A dynamic set's change at the end of an interval (DemPeer::set_change): the next set is the
+// interval's without the beads at `left` (ascending indices, order kept), then `joined`.
+struct BeadSetChange {
+  std::vector<std::uint32_t> left;
+  std::vector<PeerBead> joined;
+  std::vector<double> x, v;  // joined*3: their position [m] and velocity [m/s] at the end of the interval
+  bool empty() const { return left.empty() && joined.empty(); }
+};
+
 class DemPeer {
  public:
   virtual ~DemPeer() = default;
@@ -91,6 +100,11 @@ class DemPeer {
   virtual bool can_checkpoint() const { return false; }
   virtual std::vector<std::string> save_state(const std::string& prefix, double t);
   virtual bool restored() const { return false; }
+  // Dynamic bead sets (docs/writing-a-yade-script.md, "Dynamic bead sets"): the set may change
+  // at the end of each interval. After step(), position()/velocity()/impulse() are for the
+  // interval's set, beads() and force() for the next one, set_change() says how they differ.
+  virtual bool dynamic_set() const { return false; }
+  virtual const BeadSetChange& set_change() const;
 };
 
 // ---------------------------------------------------------------------------------------------

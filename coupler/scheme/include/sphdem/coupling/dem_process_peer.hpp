@@ -39,11 +39,15 @@ class DemProcessPeer final : public DemPeer {
   bool can_checkpoint() const override { return p_->hello_flags() & protocol::kFlagCanCheckpoint; }
   std::vector<std::string> save_state(const std::string& prefix, double t) override;
   bool restored() const override { return p_->hello_flags() & protocol::kFlagRestored; }
+  bool dynamic_set() const override { return p_->dynamic(); }
+  const BeadSetChange& set_change() const override { return change_; }
   transport::DemProcess& process() { return *p_; }
 
  private:
+  void take_set_change();
   std::unique_ptr<transport::DemProcess> p_;
   std::vector<PeerBead> info_;
+  BeadSetChange change_;
   std::string script_;
 };
 

@@ -5,6 +5,7 @@
 // the private directory removed before the exception leaves.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -96,6 +97,12 @@ struct BeadInfo {
   double mass_kg;        // [kg]
 };
 
+// A bead joining a dynamic set (HELLO kFlagDynamic) at the end of an interval, with its state then.
+struct JoinedBeadInfo {
+  BeadInfo bead;
+  std::array<double, 3> position_m{}, velocity_m_s{}, angular_velocity_rad_s{};
+};
+
 // Not thread-safe; use from one thread. Create it on a thread that lives as long as the run:
 // the child gets PR_SET_PDEATHSIG, which fires when the *thread* that forked it exits.
 class DemProcess {
@@ -109,8 +116,17 @@ class DemProcess {
 
   // --- negotiated at the handshake
   int dim() const { return dim_; }
+  // The set of the next interval (after a dynamic set's change: already the new one).
   std::size_t n_beads() const { return beads_.size(); }
   const std::vector<BeadInfo>& beads() const { return beads_; }
+  // Dynamic sets (bridge.run(dynamic=True)): the set may change at each STATE; max_beads() is
+  // the capacity the bridge sized the shared arrays for.
+  bool dynamic() const { return hello_flags_ & protocol::kFlagDynamic; }
+  std::uint32_t max_beads() const { return max_beads_; }
+  // The change the last STATE carried: indices (ascending) into the interval's set of the beads
+  // that left, and the beads that joined (appended after the kept ones, in this order).
+  const std::vector<std::uint32_t>& left() const { return left_; }
+  const std::vector<JoinedBeadInfo>& joined() const { return joined_; }
   double dt_couple_s() const { return dt_couple_s_; }  // effective: n_sub * dt_sub exactly
   double dt_sub_s() const { return dt_sub_s_; }
   std::uint32_t n_sub() const { return n_sub_; }
@@ -125,7 +141,8 @@ class DemProcess {
   void begin_step(double t_s);
   void finish_step();
 
-  // --- results of the last interval, each n*3, row-major per bead
+  // --- results of the last interval, each n*3 for the n beads of that interval (before the
+  // set change its STATE carried), row-major per bead
   std::span<const double> position_m() const;
   std::span<const double> velocity_m_s() const;
   std::span<const double> angular_velocity_rad_s() const;
@@ -153,6 +170,7 @@ class DemProcess {
   [[noreturn]] void fail(DemProcessError::Cause c, const std::string& what);
   void spawn();
   void handshake();
+  void apply_set_change(const protocol::StateView& v);
   // Sends in 50 ms slices, polling the child between them (a ZeroMQ PAIR socket whose peer is
   // gone blocks until one reconnects); false if the child is gone or `budget` ran out unsent.
   bool send_watching(protocol::ByteView msg, std::chrono::steady_clock::duration budget);
@@ -177,6 +195,10 @@ class DemProcess {
 
   int dim_ = 0;
   std::vector<BeadInfo> beads_;
+  std::size_t n_interval_ = 0;  // beads of the last interval (the state arrays' length / 3)
+  std::uint32_t max_beads_ = 0;
+  std::vector<std::uint32_t> left_;
+  std::vector<JoinedBeadInfo> joined_;
   double dt_couple_s_ = 0, dt_sub_s_ = 0, dt_crit_s_ = 0;
   std::uint32_t n_sub_ = 0, hello_flags_ = 0;
   double t_s_ = 0, t_begin_s_ = 0, max_step_wall_s_ = 0, last_round_trip_s_ = 0;
