@@ -191,6 +191,7 @@ def mode_dynamic():
         fail(f"dynamic set: not bit for bit: {worst:.3g}")
     rows = [r.split(",") for r in open(os.path.join(WORK, "dynamic_a", "timeseries.csv")).read().splitlines()[2:]]
     counts = [int(float(r[-1])) for r in rows]
+    import h5py
     with h5py.File(os.path.join(WORK, "dynamic_a", "checkpoints", f"{NAME}_{step:08d}.h5"), "r") as h:
         t_ck = float(h.attrs["time"]) if "time" in h.attrs else None
     before = [c for r, c in zip(rows, counts) if t_ck is None or float(r[0]) <= t_ck + 1e-12]
