@@ -51,7 +51,9 @@ DemProcessOptions options(const std::string& name, ExchangeMode mode, std::map<s
   o.dt_couple_s = 3e-4;
   o.n_sub = 3;
   o.handshake_timeout_s = 40;
-  o.step_timeout_s = 30;
+  // Hang guards only: appending 10^5 spheres from Python and the collider's first sort of them take
+  // 15-40 s of one interval on a loaded machine.
+  o.step_timeout_s = 90;
   o.env = std::move(env);
   return o;
 }

@@ -24,7 +24,7 @@ set_tests_properties(clump_settling PROPERTIES LABELS integration TIMEOUT 120)
 # Dynamic bead sets (bridge.run(dynamic=True)) through DemProcess: beads joining and leaving with
 # exact impulses (both exchange modes), and the failure modes (a Box chosen to join, 10^5 beads in
 # one interval with and without room, changes between the handshake and the first interval).
-sphdem_add_gtest(dem_dynamic_integration_test LABEL integration TIMEOUT 120
+sphdem_add_gtest(dem_dynamic_integration_test LABEL integration TIMEOUT 150
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/dem_dynamic_test.cpp
   LIBS sphdem_transport)
 # A bead index with empty snapshots (the settling_sphere bead erased at DEM iteration 50 with
