@@ -2,11 +2,13 @@
 
 #include <cmath>
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <sstream>
 #include <toml++/toml.h>
 
@@ -196,8 +198,58 @@ std::string join(const std::vector<std::string>& v) {
 }  // namespace
 
 namespace {
+// A schema default as the number it stands for: the whole text must parse (no trailing
+// characters); nullopt otherwise.
+template <class T>
+std::optional<T> parse_default(const std::string& text) {
+  T v{};
+  const char* end = text.data() + text.size();
+  const auto [p, ec] = std::from_chars(text.data(), end, v);
+  if (ec != std::errc() || p != end) return std::nullopt;
+  return v;
+}
+
+// Every literal default is a value of its key's type, inside its range and among its choices:
+// a schema mistake is a programming error found when the schema is built (each program's
+// start-up, and the case-file tests), not a silent fallback when a case omits the key. A
+// numeric key's default that does not start like a number ("end/20", "rho0*c0^2", "none")
+// describes a default computed by the code that reads the key.
+void check_default(const KeySpec& k) {
+  if (k.default_text.empty()) return;
+  const char c0 = k.default_text[0];
+  const bool numeric_text = std::isdigit(static_cast<unsigned char>(c0)) || c0 == '-' || c0 == '+' || c0 == '.';
+  if ((k.type == KeyType::Float || k.type == KeyType::Int) && !numeric_text) return;
+  auto bad = [&](const std::string& what) {
+    throw std::logic_error("case schema: key '" + k.path + "': default '" + k.default_text + "' " + what);
+  };
+  auto in_range = [&](double v) {
+    if (v < k.min || v > k.max || (k.min_exclusive && v == k.min)) bad("is outside the key's range");
+  };
+  switch (k.type) {
+    case KeyType::Float:
+      if (auto v = parse_default<double>(k.default_text)) in_range(*v); else bad("is not a number");
+      break;
+    case KeyType::Int:
+      if (auto v = parse_default<long>(k.default_text)) in_range(static_cast<double>(*v)); else bad("is not an integer");
+      break;
+    case KeyType::Bool:
+      if (k.default_text != "true" && k.default_text != "false") bad("is not true or false");
+      break;
+    case KeyType::String:
+      if (!k.choices.empty() && std::find(k.choices.begin(), k.choices.end(), k.default_text) == k.choices.end())
+        bad("is not one of its choices");
+      break;
+    default:  // vectors and tables: the default is prose for the docs
+      break;
+  }
+}
+
 std::vector<KeySpec>& schema_storage() {
-  static std::vector<KeySpec> s = build_schema();
+  static std::vector<KeySpec> s = [] {
+    auto keys = build_schema();
+    for (const auto& k : keys) check_default(k);
+    return keys;
+  }();
   return s;
 }
 }  // namespace
@@ -207,6 +259,7 @@ const std::vector<KeySpec>& case_schema() { return schema_storage(); }
 void register_case_keys(const std::vector<KeySpec>& keys) {
   auto& s = schema_storage();
   for (const auto& k : keys) {
+    check_default(k);
     bool dup = false;
     for (const auto& e : s) dup = dup || e.path == k.path;
     if (!dup) s.push_back(k);
@@ -546,17 +599,15 @@ double as_double(const toml::node& n) {
 double CaseFile::get_float(const std::string& path) const {
   if (auto* n = impl_->find(path)) return as_double(*n);
   const KeySpec* k = spec_for(generic(path));
-  if (k && !k->default_text.empty()) {
-    try { return std::stod(k->default_text); } catch (...) {}
-  }
+  if (k)
+    if (auto v = parse_default<double>(k->default_text)) return *v;  // checked when the schema was built
   throw std::logic_error("no default for float key " + path);
 }
 long CaseFile::get_int(const std::string& path) const {
   if (auto* n = impl_->find(path)) return static_cast<long>(*n->value<int64_t>());
   const KeySpec* k = spec_for(generic(path));
-  if (k && !k->default_text.empty()) {
-    try { return std::stol(k->default_text); } catch (...) {}
-  }
+  if (k)
+    if (auto v = parse_default<long>(k->default_text)) return *v;
   throw std::logic_error("no default for integer key " + path);
 }
 bool CaseFile::get_bool(const std::string& path) const {

@@ -137,3 +137,32 @@ TEST(CaseFile, SchemaMarkdownListsEveryKey) {
     EXPECT_NE(md.find(name), std::string::npos) << k.path;
   }
 }
+
+// A schema default must be a value of its key's type, in range and among its choices (checked
+// when keys are registered; the engine's own schema passes the same check at start-up).
+TEST(CaseFile, SchemaDefaultsAreCheckedWhenRegistered) {
+  auto error_registering = [](KeySpec k) -> std::string {
+    try {
+      register_case_keys({k});
+    } catch (const std::logic_error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  KeySpec k{.path = "testonly.x", .type = KeyType::Float, .unit = "m", .default_text = "1e-3x", .doc = ""};
+  EXPECT_NE(error_registering(k).find("key 'testonly.x': default '1e-3x' is not a number"), std::string::npos);
+  k.default_text = "-1";
+  k.min = 0;
+  EXPECT_NE(error_registering(k).find("outside the key's range"), std::string::npos);
+  k = KeySpec{.path = "testonly.n", .type = KeyType::Int, .unit = "-", .default_text = "2.5", .doc = ""};
+  EXPECT_NE(error_registering(k).find("is not an integer"), std::string::npos);
+  k = KeySpec{.path = "testonly.s", .type = KeyType::String, .unit = "-", .default_text = "c", .doc = "",
+              .choices = {"a", "b"}};
+  EXPECT_NE(error_registering(k).find("is not one of its choices"), std::string::npos);
+  k = KeySpec{.path = "testonly.b", .type = KeyType::Bool, .unit = "-", .default_text = "yes", .doc = ""};
+  EXPECT_NE(error_registering(k).find("is not true or false"), std::string::npos);
+  // None of them was added; a computed default described in words is allowed.
+  for (const auto& s : case_schema()) EXPECT_NE(s.path.rfind("testonly.", 0), 0u) << s.path;
+  k = KeySpec{.path = "testonly.y", .type = KeyType::Float, .unit = "s", .default_text = "end/20", .doc = ""};
+  EXPECT_EQ(error_registering(k), "");
+}
