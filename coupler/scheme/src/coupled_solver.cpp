@@ -600,7 +600,9 @@ std::vector<double> CoupledSolver::predicted_impulse() const {
 }
 
 bool CoupledSolver::concurrent_possible() const {
-  if (sequential_next_) return false;
+  // A dynamic set's change is known only after the DEM interval, and applying it is part of
+  // couple_fluid (before the SPH steps): such a case is refused at start-up; never concurrent.
+  if (sequential_next_ || peer_->dynamic_set()) return false;
   for (std::size_t i = 0; i < f_.size(); ++i)
     if (f_[i] != 0.0 && dof_[i] < 0) return false;
   return true;
@@ -678,7 +680,7 @@ void CoupledSolver::apply_set_change(const BeadSetChange& c) {
       }
     a.resize(w * o);
   };
-  for (auto* a : {&x_, &v_, &f_, &u_b_, &u_self_, &x_force_}) compact(*a, 3);
+  for (auto* a : {&x_, &v_, &f_, &u_b_, &u_self_, &x_force_, &dof_, &a_other_}) compact(*a, 3);
   for (auto* a : {&eps_b_, &vol_, &vol2_, &slip_}) compact(*a, 1);
   for (std::size_t j = 0; j < c.joined.size(); ++j) {
     const auto& b = c.joined[j];
@@ -692,6 +694,8 @@ void CoupledSolver::apply_set_change(const BeadSetChange& c) {
       x_.push_back(c.x[3 * j + k]);
       v_.push_back(c.v[3 * j + k]);
       x_force_.push_back(c.x[3 * j + k]);
+      dof_.push_back(-1.0);     // blocking not known yet
+      a_other_.push_back(0.0);  // no interval of its own yet
       f_.push_back(0.0);
       u_b_.push_back(0.0);
       u_self_.push_back(0.0);
