@@ -223,7 +223,7 @@ def main():
     ap.add_argument("--phi", type=float, nargs="*", default=[0.05, 0.1, 0.2, 0.3, 0.4])
     ap.add_argument("--n", type=int, default=0, help="beads per side (default: lattice_n(phi))")
     ap.add_argument("--dx-over-d", type=float, default=2.0)
-    ap.add_argument("--law", default="dalla_valle_di_felice_1994")
+    ap.add_argument("--law", default="wen_yu_1966")
     ap.add_argument("--end", type=float, default=0.5)
     ap.add_argument("--mean-from", type=float, default=0.2, help="start of the average [s]")
     ap.add_argument("--set", action="append", default=[], help="passed on to sphdem-coupler")

@@ -54,22 +54,23 @@ add_test(NAME settling_hydrostatic_fluid_fraction_within_30_percent
           --expect-within 30 --approach-within 33)
 set_tests_properties(settling_hydrostatic_fluid_fraction_within_30_percent PROPERTIES LABELS integration TIMEOUT 120)
 # Hindered settling (issue 17, cases/hindered_settling): glass beads (d = 0.5 mm) in water in a
-# fully periodic box with a periodic YADE cell, contacts on, drag dalla_valle_di_felice_1994,
+# fully periodic box with a periodic YADE cell, contacts on, drag wen_yu_1966 (the case's law),
 # dx = 2 d, body forces for the mixture's hydrostatic gradient. The settling velocity relative to
 # the zero-volume-flux frame over t = 0.075-0.15 s against the closure (gamma(eps, s) s =
 # V (rho_p - rho_mix) g, v_s = eps s) and Richardson-Zaki with the Garside-Al-Dibouni exponent.
-# Measured 2026-12-18: phi = 0.1 (512 beads): -0.87 % from the closure at eps = 1 - phi, -0.07 %
-# at the beads' fluid fraction, +4.97 % from RZ; phi = 0.3 (1728 beads): -0.11 % / +0.11 %
-# (RZ +15.6 %, the law's own departure, not tested). Tolerances 3 % (issue 17), 0.35 %, 10 %.
+# Measured 2026-12-18 (drag a_o with the contact acceleration): phi = 0.1 (512 beads): -1.21 % from
+# the closure at eps = 1 - phi, -0.08 % at the beads' fluid fraction, -0.15 % from RZ; phi = 0.3
+# (1728 beads): -0.14 % / +0.10 %, RZ -0.77 %. Tolerances 3 % (issue 17), 0.3 %, 10 % (issue 17).
+# (With dalla_valle_di_felice_1994 the law itself is +15.7 % off RZ at phi = 0.3: README.)
 add_test(NAME hindered_settling_phi01_closure_and_richardson_zaki
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/cases/hindered_settling/sweep.py --exe $<TARGET_FILE:sphdem-coupler>
           --phi 0.1 --n 8 --end 0.15 --mean-from 0.075 --out ${CMAKE_CURRENT_BINARY_DIR}/hindered_settling
-          --expect-closure 3 --expect-closure-at-eps-b 0.35 --expect-rz 10)
-add_test(NAME hindered_settling_phi03_closure
+          --law wen_yu_1966 --expect-closure 3 --expect-closure-at-eps-b 0.3 --expect-rz 10)
+add_test(NAME hindered_settling_phi03_closure_and_richardson_zaki
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/cases/hindered_settling/sweep.py --exe $<TARGET_FILE:sphdem-coupler>
           --phi 0.3 --end 0.15 --mean-from 0.075 --out ${CMAKE_CURRENT_BINARY_DIR}/hindered_settling
-          --expect-closure 3 --expect-closure-at-eps-b 0.35)
-set_tests_properties(hindered_settling_phi01_closure_and_richardson_zaki hindered_settling_phi03_closure
+          --law wen_yu_1966 --expect-closure 3 --expect-closure-at-eps-b 0.3 --expect-rz 10)
+set_tests_properties(hindered_settling_phi01_closure_and_richardson_zaki hindered_settling_phi03_closure_and_richardson_zaki
   PROPERTIES LABELS validation TIMEOUT 180)
 # Minimum fluidisation of a free bed (issue 17, cases/min_fluidisation): 10^3 free YADE beads on a
 # YADE floor (simple cubic, eps = 1 - pi/6), fully periodic fluid (7^3 particles, dx = 1.43 d),
