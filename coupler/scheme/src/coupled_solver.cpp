@@ -106,6 +106,8 @@ CoupledSolver::CoupledSolver(sph::Simulation& sim, DemPeer* peer, CouplingParams
     dof_.assign(3 * n, -1.0);
     u_self_.assign(3 * n, 0.0);
     a_other_.assign(3 * n, 0.0);
+    mass_.resize(n);
+    for (std::size_t b = 0; b < n; ++b) mass_[b] = peer_->beads()[b].mass;
     slip_.assign(n, 0.0);
     if (cp_.undisturbed_velocity != "none") {
       FilteredOseenSetup su;
@@ -459,9 +461,8 @@ void CoupledSolver::take_bead_states() {
   {
     const auto vn = peer_->velocity();
     const auto imp = peer_->impulse();
-    const auto& beads = peer_->beads();
-    for (std::size_t b = 0; b < n; ++b) {
-      const double im = 1.0 / (beads[b].mass * dt_couple_);
+    for (std::size_t b = 0; b < n; ++b) {  // the interval's set (beads() may be the next one's)
+      const double im = 1.0 / (mass_[b] * dt_couple_);
       for (int k = 0; k < 3; ++k)
         a_other_[3 * b + k] = have_state_ && k < dim_
                                   ? (vn[3 * b + k] - v_[3 * b + k]) / dt_couple_ - imp[3 * b + k] * im - cp_.bead_gravity[k]
@@ -681,7 +682,7 @@ void CoupledSolver::apply_set_change(const BeadSetChange& c) {
     a.resize(w * o);
   };
   for (auto* a : {&x_, &v_, &f_, &u_b_, &u_self_, &x_force_, &dof_, &a_other_}) compact(*a, 3);
-  for (auto* a : {&eps_b_, &vol_, &vol2_, &slip_}) compact(*a, 1);
+  for (auto* a : {&eps_b_, &vol_, &vol2_, &slip_, &mass_}) compact(*a, 1);
   for (std::size_t j = 0; j < c.joined.size(); ++j) {
     const auto& b = c.joined[j];
     for (int d = 0; d < dim_; ++d)
@@ -700,6 +701,7 @@ void CoupledSolver::apply_set_change(const BeadSetChange& c) {
       u_b_.push_back(0.0);
       u_self_.push_back(0.0);
     }
+    mass_.push_back(b.mass);
     const double vol = 4.0 / 3.0 * std::numbers::pi * b.radius * b.radius * b.radius;
     vol_.push_back(vol);
     vol2_.push_back(dim_ == 2 ? vol / slab_ : vol);
@@ -799,6 +801,7 @@ void CoupledSolver::restore(const CouplerState& s) {
   eps_b_ = s.eps_b;
   if (s.a_other.empty()) a_other_.assign(n3, 0.0);  // a checkpoint from before the contact term
   else a_other_ = s.a_other;
+  mass_ = s.mass;  // checked against the DEM side's above
   if (self_) {
     if (s.self_modes.size() != self_->state().size())
       refuse("the checkpoint holds " + std::to_string(s.self_modes.size()) + " undisturbed-velocity model values, the case (" +

@@ -243,6 +243,7 @@ class CoupledSolver {
   std::unique_ptr<FilteredOseenModes> self_;  // undisturbed-velocity model, null: none
   std::vector<double> u_self_, slip_;         // n*3 own disturbance, n slip speed of the last force
   std::vector<double> a_other_;               // n*3 non-coupling acceleration of the last interval
+  std::vector<double> mass_;                  // n [kg], the interval's set (a dynamic set: beads() is the next one's)
   IntervalReport rep_;
   std::unique_ptr<CouplingScheme> scheme_;
   std::vector<double> reaction_;   // n*3, force per bead on the fluid this interval (per depth in 2D)
