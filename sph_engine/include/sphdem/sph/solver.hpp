@@ -1,16 +1,12 @@
 #pragma once
 // The SPH solver, templated on dimension and kernel so that the pair loops are statically
-// dispatched. Schemes:
-//  * density: summation rho_i = m_i sum_j W_ij; normalised summation (paper eq. 2); continuity
-//    (paper eq. 3) with optional delta-SPH diffusion (Molteni & Colagrossi 2009).
-//  * momentum: transport-velocity formulation (Adami, Hu & Adams 2013, JCP 241:292), or the
-//    paper's stress form (eqs. 4-5) as the symmetric pressure gradient with the laminar
-//    viscosity of Morris, Fox & Zhu (1997, JCP 136:214) and optional Monaghan (1992) artificial
-//    viscosity.
-//  * walls: dummy particles with pressure extrapolated from the fluid and a no-slip velocity
-//    mirror (Adami, Hu & Adams 2012, JCP 231:7057).
-//  * time: kick-drift-kick velocity Verlet (second order), dt from CFL, viscous and force
-//    criteria.
+// dispatched. It holds the state and orders the phases of a step; the parts are the scene
+// set-up (scene.hpp, build_scene), the equations as evaluators over one pair traversal
+// (equations.hpp on pair_traversal.hpp: summation, normalised (paper eq. 2) or continuity
+// (eq. 3) density with delta-SPH, EDAC pressure, transport-velocity (Adami, Hu & Adams 2013) or
+// the paper's stress-form (eqs. 4-5) momentum, dummy-particle walls (Adami, Hu & Adams 2012)),
+// the time integration (integrator.hpp: kick-drift-kick velocity Verlet; dt from the CFL,
+// viscous and force criteria in stable_dt) and the coupling probe (probe.hpp).
 // Fluid-fluid sums are gathers over a full neighbour list: every particle writes only its own
 // values, so results do not depend on the number of threads.
 //
@@ -26,14 +22,17 @@
 #include <cstdlib>
 #include <cmath>
 #include <numbers>
-#include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "sphdem/sph/distribution.hpp"
+#include "sphdem/sph/equations.hpp"
+#include "sphdem/sph/integrator.hpp"
 #include "sphdem/sph/kernels.hpp"
 #include "sphdem/sph/neighbours.hpp"
+#include "sphdem/sph/pair_traversal.hpp"
+#include "sphdem/sph/probe.hpp"
+#include "sphdem/sph/scene.hpp"
 #include "sphdem/sph/simulation.hpp"
 #include "sphdem/sph/threads.hpp"
 
@@ -46,8 +45,7 @@ class Solver final : public Simulation {
  public:
   explicit Solver(const Params& p, std::shared_ptr<Distribution> dist = nullptr)
       : p_(p), kern_(p.h), dist_(std::move(dist)) {
-    declare_fields();
-    build_lattice();
+    set_up_scene();
     typename CellList<D>::Box box;
     for (int d = 0; d < D; ++d) {
       box.lo[d] = p_.lo[d];
@@ -78,7 +76,7 @@ class Solver final : public Simulation {
       sync({"density"});
     }
     apply_eos();
-    if (p_.taylor_green && p_.edac) set_taylor_green_pressure();
+    if (p_.taylor_green && p_.edac) set_taylor_green_pressure(ps_, p_);
     sync({"pressure"});
     if (p_.edac) compute_pressure_rate();
     apply_walls();
@@ -129,22 +127,13 @@ class Solver final : public Simulation {
     std::size_t n = n_own_;
     const bool tvf = p_.momentum == MomentumMode::TransportVelocity;
     const bool cont = p_.density == DensityMode::Continuity;
-    // Kick (half) and drift.
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!is_fluid(i)) continue;
-      for (int d = 0; d < D; ++d) {
-        v_[d][i] += 0.5 * dt * a_[d][i];
-        const double vt = tvf ? v_[d][i] + 0.5 * dt * at_[d][i] : v_[d][i];
-        if (tvf) vt_[d][i] = vt;
-        x_[d][i] += dt * vt;
-      }
-      if (cont) rho_[i] += 0.5 * dt * drho_[i];
-      if (dp_) p_field_[i] += 0.5 * dt * dp_[i];
-    }
-    move_walls(dt);
+    // Kick (half) and drift (integrator.hpp).
+    integrate::kick_drift(view(), n, dt, tvf, cont);
+    if (moving_walls_)
+      integrate::move_walls(view(), n_own_, dt, 0.5 * (wall_factor() + integrate::wall_factor(p_, t_ + dt)), p_,
+                            wall_lo_.data(), wall_hi_.data());
     if (!dist_) wrap_periodic();  // distributed: at list rebuilds only (ghosts carry their image shift)
-    reflect_at_walls();
+    stats_.wall_reflections += integrate::reflect_at_walls(view(), n_own_, p_);
     ++step_;
     t_ += dt;
     const auto ta = clock::now();
@@ -165,18 +154,14 @@ class Solver final : public Simulation {
     const auto t1 = clock::now();
     if (cont) {
       compute_density_rate();
-#pragma omp parallel for schedule(static)
-      for (std::size_t i = 0; i < n; ++i)
-        if (is_fluid(i)) rho_[i] += 0.5 * dt * drho_[i];
+      integrate::half_step(view(), n, dt, rho_, drho_);
     } else {
       compute_density();
     }
     if (dp_) {
       sync({"density"});  // the pressure rate reads the neighbours' volumes
       compute_pressure_rate();
-#pragma omp parallel for schedule(static)
-      for (std::size_t i = 0; i < n; ++i)
-        if (is_fluid(i)) p_field_[i] += 0.5 * dt * dp_[i];
+      integrate::half_step(view(), n, dt, p_field_, dp_);
       sync({"pressure"});
     } else {
       apply_eos();
@@ -186,17 +171,8 @@ class Solver final : public Simulation {
     if (n_total_ > n_fluid_total_) sync({"pressure", "density", "velocity"});  // the walls' extrapolated state
     const auto t2 = clock::now();
     compute_forces();
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!is_fluid(i)) continue;
-      for (int d = 0; d < D; ++d) v_[d][i] += 0.5 * dt * a_[d][i];
-    }
-    if (t_ < p_.damping_time) {  // settling phase
-      const double f = std::exp(-dt / (0.1 * p_.damping_time));
-#pragma omp parallel for schedule(static)
-      for (std::size_t i = 0; i < n; ++i)
-        if (is_fluid(i)) for (int d = 0; d < D; ++d) v_[d][i] *= f;
-    }
+    integrate::closing_kick(view(), n, dt);
+    if (t_ < p_.damping_time) integrate::damp(view(), n, std::exp(-dt / (0.1 * p_.damping_time)));  // settling phase
     check_state();
     const auto t3 = clock::now();
     stats_.steps = step_;
@@ -241,107 +217,9 @@ class Solver final : public Simulation {
     return m;
   }
 
-  // out = -M^-1 g; false if M is not safely invertible (|det| below 1e-6 of the product of its
-  // diagonal, or a non-negative diagonal: M is negative definite for a full support).
-  static bool corrected_gradient(const double (&M)[D][D], const double (&g)[D], double* out) {
-    for (int d = 0; d < D; ++d)
-      if (!(M[d][d] < 0)) return false;
-    if constexpr (D == 2) {
-      const double det = M[0][0] * M[1][1] - M[0][1] * M[1][0];
-      if (!(std::abs(det) > 1e-6 * M[0][0] * M[1][1])) return false;
-      out[0] = -(M[1][1] * g[0] - M[0][1] * g[1]) / det;
-      out[1] = -(M[0][0] * g[1] - M[1][0] * g[0]) / det;
-    } else {
-      const double c00 = M[1][1] * M[2][2] - M[1][2] * M[2][1], c01 = M[1][2] * M[2][0] - M[1][0] * M[2][2],
-                   c02 = M[1][0] * M[2][1] - M[1][1] * M[2][0];
-      const double det = M[0][0] * c00 + M[0][1] * c01 + M[0][2] * c02;
-      if (!(std::abs(det) > 1e-6 * std::abs(M[0][0] * M[1][1] * M[2][2]))) return false;
-      const double inv[3][3] = {
-          {c00, M[0][2] * M[2][1] - M[0][1] * M[2][2], M[0][1] * M[1][2] - M[0][2] * M[1][1]},
-          {c01, M[0][0] * M[2][2] - M[0][2] * M[2][0], M[0][2] * M[1][0] - M[0][0] * M[1][2]},
-          {c02, M[0][1] * M[2][0] - M[0][0] * M[2][1], M[0][0] * M[1][1] - M[0][1] * M[1][0]}};
-      for (int a = 0; a < 3; ++a) out[a] = -(inv[a][0] * g[0] + inv[a][1] * g[1] + inv[a][2] * g[2]) / det;
-    }
-    return true;
-  }
-
-  // Wall particles take part with their extrapolated pressure and no-slip mirror velocity
-  // (Adami et al. 2012), so samples stay second order up to a wall.
-  void sample(const double* pts, std::size_t n, FluidSample* out) const override {
-    if (dist_) return sample_distributed(pts, n, out);
-    const double h = p_.h;
-    const Kern kern(h);
-    std::array<const double*, D> x;
-    for (int d = 0; d < D; ++d) x[d] = x_[d];
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) {
-      FluidSample s;
-      double sw = 0, sv[D] = {}, srho = 0, sp = 0;
-      cells_.for_each_near(pts + 3 * k, x, [&](std::size_t j, const double*, double r) {
-        const double W = kern.W(r);
-        if (W <= 0) return;
-        const double w = W * m_[j] / rho_[j];
-        sw += w;
-        for (int d = 0; d < D; ++d) sv[d] += w * v_[d][j];
-        srho += W * m_[j];
-        sp += w * p_field_[j];
-        if (is_fluid(j)) ++s.neighbours;
-      });
-      s.kernel_sum = sw;
-      if (sw > 0 && s.neighbours > 0) {
-        for (int d = 0; d < D; ++d) s.velocity[d] = sv[d] / sw;
-        s.density = srho / sw;
-        s.pressure = sp / sw;
-        // Gradient of (p - p_sample) with the kernel-gradient correction (Bonet & Lok 1999):
-        // grad p = -M^-1 sum_j V_j (p_j - p) F dx_j, M = sum_j V_j F dx_j dx_j^T, exact for a
-        // linear field. The plain form (divided by the Shepard sum) was 0.3 % steep in a
-        // hydrostatic tank, which is a 30 % error of the net weight of a bead 1 % denser than
-        // the fluid (docs/validation.md, coupled stress tests). Falls back to the plain form
-        // when M is near singular (too few neighbours, e.g. spray).
-        double g[D] = {}, M[D][D] = {};
-        cells_.for_each_near(pts + 3 * k, x, [&](std::size_t j, const double* dxp, double r) {
-          const double VF = kern.F(r) * m_[j] / rho_[j];
-          for (int d = 0; d < D; ++d) {
-            g[d] += VF * (p_field_[j] - s.pressure) * dxp[d];
-            for (int e = 0; e < D; ++e) M[d][e] += VF * dxp[d] * dxp[e];
-          }
-        });
-        if (!corrected_gradient(M, g, s.grad_p.data()))
-          for (int d = 0; d < D; ++d) s.grad_p[d] = g[d] / sw;
-      } else {
-        s.kernel_sum = 0;
-      }
-      out[k] = s;
-    }
-  }
-
+  void sample(const double* pts, std::size_t n, FluidSample* out) const override { probe().sample(pts, n, out); }
   std::size_t scatter_forces(const double* pts, const double* forces, std::size_t n) override {
-    if (dist_) return scatter_distributed(pts, forces, n);
-    std::size_t lost = 0;
-    const double h = p_.h;
-    const Kern kern(h);
-    std::array<const double*, D> x;
-    for (int d = 0; d < D; ++d) x[d] = x_[d];
-    std::vector<std::pair<std::size_t, double>> w;
-    for (std::size_t k = 0; k < n; ++k) {  // serial: many points may touch one particle
-      w.clear();
-      double sw = 0;
-      cells_.for_each_near(pts + 3 * k, x, [&](std::size_t j, const double*, double r) {
-        if (!is_fluid(j)) return;
-        const double wj = kern.W(r) * m_[j] / rho_[j];
-        if (wj > 0) { w.emplace_back(j, wj); sw += wj; }
-      });
-      if (sw <= 0) { ++lost; continue; }
-      // The acceleration of the pending half-kick is updated too, so that the impulse over the
-      // next step is exactly F dt.
-      for (auto& [j, wj] : w)
-        for (int d = 0; d < D; ++d) {
-          const double df = forces[3 * k + d] * (wj / sw);
-          fext_[d][j] += df;
-          a_[d][j] += df / m_[j];
-        }
-    }
-    return lost;
+    return probe().scatter(pts, forces, n);
   }
   void clear_external_forces() override {
     for (int d = 0; d < D; ++d)
@@ -469,33 +347,6 @@ class Solver final : public Simulation {
     return std::chrono::duration<double>(b - a).count();
   }
 
-  void declare_fields() {
-    auto vec = [&](const char* n, const char* u, const char* d, bool out = true) {
-      ps_.declare(FieldSpec{n, D, u, d, out});
-    };
-    auto sca = [&](const char* n, const char* u, const char* d, bool out = true) {
-      ps_.declare(FieldSpec{n, 1, u, d, out});
-    };
-    sca("id", "-", "particle identity, stable across reorderings");
-    sca("kind", "-", "0 fluid, 1 wall");
-    vec("position", "m", "particle position");
-    vec("velocity", "m/s", "velocity (walls: no-slip mirror velocity used by the viscous term)");
-    vec("acceleration", "m/s^2", "momentum-equation acceleration");
-    vec("wall_velocity", "m/s", "prescribed wall velocity", false);
-    vec("external_force", "N", "force from the coupling layer (paper eq. 11)");
-    sca("density", "kg/m^3", "density (walls: from the extrapolated pressure)");
-    sca("pressure", "Pa", "pressure (walls: extrapolated from the fluid)");
-    sca("mass", "kg", "mass");
-    sca("rest_mass", "kg", "mass before fluid-fraction scaling", false);
-    sca("fluid_fraction", "-", "local fluid fraction (1 for pure fluid)");
-    if (p_.momentum == MomentumMode::TransportVelocity) {
-      vec("transport_velocity", "m/s", "advection velocity of the transport-velocity formulation");
-      vec("transport_acceleration", "m/s^2", "background-pressure acceleration", false);
-    }
-    if (p_.density == DensityMode::Continuity) sca("density_rate", "kg/m^3/s", "continuity rate", false);
-    if (p_.edac) sca("pressure_rate", "Pa/s", "EDAC pressure rate", false);
-  }
-
   void bind() {
     for (int d = 0; d < D; ++d) {
       x_[d] = ps_.ptr("position", d);
@@ -520,138 +371,21 @@ class Solver final : public Simulation {
     for (std::size_t i = 0; i < ps_.size(); ++i) kind_[i] = static_cast<unsigned char>(kindf_[i]);
   }
 
-  void build_lattice() {
-    struct P { std::array<double, 3> x, v; int kind; };
-    std::vector<P> pts;
-    const double dx = p_.dx;
-    // Fluid blocks: lattice points at lo + (k + 1/2) dx inside the block.
-    for (const auto& b : p_.blocks) {
-      std::array<long, 3> nk{1, 1, 1};
-      for (int d = 0; d < D; ++d) nk[d] = static_cast<long>(std::floor((b.hi[d] - b.lo[d]) / dx + 1e-6));
-      for (long k2 = 0; k2 < nk[2]; ++k2)
-        for (long k1 = 0; k1 < nk[1]; ++k1)
-          for (long k0 = 0; k0 < nk[0]; ++k0) {
-            P q{};
-            const long kk[3] = {k0, k1, k2};
-            for (int d = 0; d < D; ++d) q.x[d] = b.lo[d] + (kk[d] + 0.5) * dx;
-            q.v = b.velocity;
-            q.kind = 0;
-            pts.push_back(q);
-          }
-    }
-    // Walls: lattice continued outward by `layers` on walled sides.
-    const int L = p_.wall_layers;
-    std::array<long, 3> lo{0, 0, 0}, hi{1, 1, 1};
+  // The particles of the case (scene.hpp), then periodic coordinates wrapped.
+  void set_up_scene() {
+    Scene sc = build_scene(p_);
+    ps_ = std::move(sc.particles);
     for (int d = 0; d < D; ++d) {
-      const long n = static_cast<long>(std::llround((p_.hi[d] - p_.lo[d]) / dx));
-      lo[d] = p_.wall[2 * d] ? -L : 0;
-      hi[d] = p_.wall[2 * d + 1] ? n + L : n;
+      wall_lo_[d] = sc.wall_lo[d];
+      wall_hi_[d] = sc.wall_hi[d];
     }
-    for (int d = 0; d < D; ++d) {
-      wall_lo_[d] = p_.lo[d] + lo[d] * dx;
-      wall_hi_[d] = p_.lo[d] + hi[d] * dx;
-    }
-    for (int s = 0; s < 2 * D; ++s)
-      for (int d = 0; d < D; ++d) moving_walls_ = moving_walls_ || (p_.wall[s] && p_.wall_velocity[s][d] != 0.0);
-    for (long k2 = lo[2]; k2 < hi[2]; ++k2)
-      for (long k1 = lo[1]; k1 < hi[1]; ++k1)
-        for (long k0 = lo[0]; k0 < hi[0]; ++k0) {
-          const long kk[3] = {k0, k1, k2};
-          const long n[3] = {static_cast<long>(std::llround((p_.hi[0] - p_.lo[0]) / dx)),
-                             static_cast<long>(std::llround((p_.hi[1] - p_.lo[1]) / dx)),
-                             static_cast<long>(std::llround((p_.hi[2] - p_.lo[2]) / dx))};
-          // Corners belong to the wall of the highest axis: a lid on y_max (z_max in 3D)
-          // then slides over the corners, as a real lid over the side walls does, and the
-          // wall velocity has no jump inside the lid (which would act as a mass source).
-          int side = -1;
-          for (int d = D - 1; d >= 0 && side < 0; --d) {
-            if (kk[d] < 0) side = 2 * d;
-            else if (kk[d] >= n[d]) side = 2 * d + 1;
-          }
-          if (side < 0) continue;
-          P q{};
-          for (int d = 0; d < D; ++d) q.x[d] = p_.lo[d] + (kk[d] + 0.5) * dx;
-          q.v = p_.wall_velocity[side];
-          q.kind = 1;
-          pts.push_back(q);
-        }
-    // Random perturbation of fluid particles (stress tests).
-    if (p_.perturbation > 0) {
-      std::mt19937_64 rng(static_cast<std::uint64_t>(p_.seed));
-      std::uniform_real_distribution<double> u(-1.0, 1.0);
-      for (auto& q : pts)
-        if (q.kind == 0)
-          for (int d = 0; d < D; ++d) q.x[d] += p_.perturbation * dx * u(rng);
-    }
-    ps_.resize(pts.size());
+    moving_walls_ = sc.moving_walls;
     bind();
-    const double vol = std::pow(dx, D);
-    n_fluid_ = 0;
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-      ps_.ptr("id")[i] = static_cast<double>(i);
-      kindf_[i] = pts[i].kind;
-      kind_[i] = static_cast<unsigned char>(pts[i].kind);
-      if (pts[i].kind == 0) ++n_fluid_;
-      for (int d = 0; d < D; ++d) {
-        x_[d][i] = pts[i].x[d];
-        v_[d][i] = pts[i].v[d];
-        vw_[d][i] = pts[i].v[d];
-        if (vt_[d]) vt_[d][i] = pts[i].v[d];
-      }
-      double rho = p_.rho0;
-      if (p_.hydrostatic && pts[i].kind == 0) rho = hydrostatic_density(pts[i].x);
-      if constexpr (D == 2) {
-        if (p_.taylor_green && pts[i].kind == 0) {
-          const double L = p_.hi[0] - p_.lo[0], k = 2.0 * std::numbers::pi / L, U = p_.tg_amplitude;
-          const double X = pts[i].x[0] - p_.lo[0], Y = pts[i].x[1] - p_.lo[1];
-          const double u = -U * std::cos(k * X) * std::sin(k * Y), w = U * std::sin(k * X) * std::cos(k * Y);
-          v_[0][i] = u;
-          v_[1][i] = w;
-          if (vt_[0]) { vt_[0][i] = u; vt_[1][i] = w; }
-        }
-      }
-      rho_[i] = rho;
-      m0_[i] = m_[i] = (p_.density == DensityMode::Continuity ? rho : p_.rho0) * vol;
-      frac_[i] = 1.0;
-    }
-    if (n_fluid_ == 0) throw std::invalid_argument(p_.source + ": the fluid blocks contain no particles");
+    n_fluid_ = sc.fluid;
     n_own_ = ps_.size();
     n_total_ = ps_.size();
     n_fluid_total_ = n_fluid_;
     wrap_periodic();
-  }
-
-  double hydrostatic_density(const std::array<double, 3>& x) const {
-    // Free surface at the top (against gravity) of the block that contains x.
-    double gmag = 0;
-    for (int d = 0; d < D; ++d) gmag += p_.gravity[d] * p_.gravity[d];
-    gmag = std::sqrt(gmag);
-    if (gmag == 0) return p_.rho0;
-    for (const auto& b : p_.blocks) {
-      bool in = true;
-      for (int d = 0; d < D; ++d) in = in && x[d] >= b.lo[d] && x[d] <= b.hi[d];
-      if (!in) continue;
-      double depth = 0;  // distance below the block's top face along -g
-      for (int d = 0; d < D; ++d) {
-        const double gd = -p_.gravity[d] / gmag;  // unit vector up
-        const double top = gd > 0 ? b.hi[d] : b.lo[d];
-        depth += (top - x[d]) * gd;
-      }
-      return p_.eos.density(p_.eos.pressure(p_.rho0) + p_.rho0 * gmag * depth);
-    }
-    return p_.rho0;
-  }
-
-  // The Taylor-Green pressure -rho U^2 (cos 2kx + cos 2ky) / 4 (k = 2 pi / L), where pressure is
-  // a field of its own (EDAC); with an equation of state it follows from the density instead.
-  void set_taylor_green_pressure() {
-    if constexpr (D == 2) {
-      const double L = p_.hi[0] - p_.lo[0], k = 2.0 * std::numbers::pi / L, U = p_.tg_amplitude;
-      for (std::size_t i = 0; i < ps_.size(); ++i)
-        if (is_fluid(i))
-          p_field_[i] = p_.eos.pressure(p_.rho0) - p_.rho0 * U * U *
-                        (std::cos(2 * k * (x_[0][i] - p_.lo[0])) + std::cos(2 * k * (x_[1][i] - p_.lo[1]))) / 4.0;
-    }
   }
 
   void wrap_periodic() {
@@ -705,287 +439,88 @@ class Solver final : public Simulation {
     return std::sqrt(m2);
   }
 
+  // The solver's fields by pointer, for the equations and the probe (valid until the next bind()).
+  FieldView<D> view() const {
+    FieldView<D> f;
+    f.x = x_; f.v = v_; f.a = a_; f.vt = vt_; f.at = at_; f.vw = vw_; f.fext = fext_;
+    f.rho = rho_; f.p = p_field_; f.m = m_; f.m0 = m0_; f.frac = frac_; f.drho = drho_; f.dp = dp_;
+    f.kind = kind_.data();
+    return f;
+  }
+  std::array<const double*, D> positions() const {
+    std::array<const double*, D> x;
+    for (int d = 0; d < D; ++d) x[d] = x_[d];
+    return x;
+  }
+  FluidProbe<D, Kern> probe() const { return {cells_, view(), n_own_, dist_.get(), p_.h}; }
+  // Runs evaluator e over the owned rows of one kind (pair_traversal.hpp).
+  template <bool Periodic, class Source, class Eval>
+  void over_pairs(Kind rows, const Source& src, Eval& e) const {
+    traverse_pairs<D, Periodic>(cells_, n_own_, kind_.data(), rows, positions(), src, e);
+  }
+
   // F = (1/r) dW/dr of every entry of the fluid rows at the current positions, computed once
-  // per step and shared by the rate and force loops (zero beyond the support). Wall rows and
-  // the normalised density compute their W where they use it, so no W is stored.
+  // per step and shared by the rate and force loops (zero beyond the support), and the plain
+  // summation density on the fly. Wall rows and the normalised density compute their W where
+  // they use it, so no W is stored. With unequal masses (fluid fraction, constant mass) the
+  // summation is sum_j m_j W_ij instead of m_i sum_j W_ij (the same for equal masses; a light
+  // particle among heavier ones would otherwise see itself rarefied).
   void pair_kernels() {
     const std::size_t np = inline_f_ ? 0 : cells_.extent();
     if (pf_.size() < np || pf_.size() > np + np / 4) { pf_.resize(np); pf_.shrink_to_fit(); }
     rho_new_.resize(ps_.size());
-    // The plain summation density is summed here, on the fly.
     const bool sum = p_.density == DensityMode::Summation;
-    if (sum && mass_weighted_sum_) {  // unequal masses (fluid fraction, constant mass)
-      if (inline_f_) periodic_ ? pair_kernels_impl<true, true, false, true>() : pair_kernels_impl<false, true, false, true>();
-      else periodic_ ? pair_kernels_impl<true, true, true, true>() : pair_kernels_impl<false, true, true, true>();
-      return;
-    }
-    if (inline_f_) {
-      if (!sum) return;
-      periodic_ ? pair_kernels_impl<true, true, false>() : pair_kernels_impl<false, true, false>();
-      return;
-    }
-    if (periodic_) sum ? pair_kernels_impl<true, true, true>() : pair_kernels_impl<true, false, true>();
-    else sum ? pair_kernels_impl<false, true, true>() : pair_kernels_impl<false, false, true>();
-  }
-  // MassW: the summation density sum_j m_j W_ij instead of m_i sum_j W_ij (the two are the same
-  // for equal masses; with the masses eq. 13 set from the fluid fraction they differ, and a
-  // light particle among heavier ones would otherwise see itself rarefied).
-  template <bool Periodic, bool Sum, bool Store, bool MassW = false>
-  void pair_kernels_impl() {
-    using simd::Vec;
-    const std::size_t n = n_own_;
-    const std::uint32_t* __restrict list = cells_.list();
-    const std::size_t* __restrict start = cells_.starts();
-    const std::size_t* __restrict stop = cells_.stops();
-    simd::PairReal* __restrict pf = pf_.data();
-    double* __restrict rho_new = rho_new_.data();
-    const unsigned char* __restrict kind = kind_.data();
-    std::array<const double* __restrict, D> x;
-    for (int d = 0; d < D; ++d) x[d] = x_[d];
-    const double h = p_.h, rc = rc_;
-#pragma omp parallel
-    {
-      // Thread-local copies: the compiler then keeps the kernel constants in registers
-      // (through a shared object it must reload them after every store).
-      const Kern kern(h);
-      [[maybe_unused]] const double w0 = kern.W(0.0);  // the self term (not in the list)
-      const Vec rc2 = Vec::all(rc * rc), zero = Vec::zero();
-#pragma omp for schedule(static)
-      for (std::size_t i = 0; i < n; ++i) {
-        if (kind[i] != 0) continue;
-        Vec xi[D];
-        for (int d = 0; d < D; ++d) xi[d] = Vec::all(x[d][i]);
-        Vec wsum = zero;
-        for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
-          const std::uint32_t* j = list + k;
-          Vec dx[D];
-          for (int d = 0; d < D; ++d) dx[d] = xi[d] - Vec::gather(x[d], j);
-          if constexpr (Periodic) cells_.wrap_dx(dx);
-          Vec r2 = dx[0] * dx[0];
-          for (int d = 1; d < D; ++d) r2 = fma(dx[d], dx[d], r2);
-          Vec w, f;
-          kern.WF4(r2, w, f);
-          // Padding entries (j = i) and entries beyond the support are exact zeros.
-          const simd::Mask in = (r2 < rc2) & simd::index_ne(j, static_cast<std::uint32_t>(i));
-          if constexpr (Sum) {
-            if constexpr (MassW) wsum = fma(Vec::gather(m_, j), select(in, w, zero), wsum);
-            else wsum += select(in, w, zero);
+    if (inline_f_ && !sum) return;
+    static_flags(
+        [&]<bool Periodic, bool Sum, bool Store, bool MassW>() {
+          if constexpr ((Sum || Store) && (Sum || !MassW)) {
+            eq::KernelPass<D, Kern, Sum, Store, MassW> e(kern_, rc_, pf_.data(), rho_new_.data(), m_);
+            over_pairs<Periodic>(Kind::Fluid, Gathered<D>{positions()}, e);
           }
-          if constexpr (Store) select(in, f, zero).store(pf + k);
-        }
-        if constexpr (Sum) {
-          if constexpr (MassW) rho_new[i] = m_[i] * w0 + wsum.sum();
-          else rho_new[i] = m_[i] * (w0 + wsum.sum());
-        }
-      }
-    }
-  }
-
-  // F of kLanes list entries: computed here from r^2 (InlineF), or loaded from pair_kernels'
-  // store. Inline, padding entries (r = 0) and entries beyond the support need no mask: the
-  // first multiply an exactly zero displacement in every pair term, the second have F = 0.
-  template <bool InlineF>
-  static simd::Vec pair_f(simd::Vec r2, const simd::PairReal* stored, const Kern& kern) {
-    if constexpr (InlineF) {
-      simd::Vec w, f;
-      kern.WF4(r2, w, f);
-      return f;
-    } else {
-      return simd::Vec::load(stored);
-    }
-  }
-
-  // Displacement x_i - x_j with periodic images.
-  void disp(std::size_t i, std::size_t j, double* dx) const {
-    for (int d = 0; d < D; ++d) dx[d] = x_[d][i] - x_[d][j];
-    if (periodic_) cells_.wrap_dx(dx);
+        },
+        periodic_, sum, !inline_f_, sum && mass_weighted_sum_);
   }
 
   // Summation density (rho_i = m_i sum_j W_ij) is summed by pair_kernels; the normalised
-  // summation of paper eq. 2, sum_j m_j W_ij / sum_j (m_j / rho_j) W_ij, is summed here.
+  // summation of paper eq. 2 here.
   void compute_density() {
     const std::size_t n = n_own_;
-    if (p_.density == DensityMode::NormalisedSummation) {
-      const Kern kern(p_.h);
-      const double w0 = kern.W(0.0);  // the self term (not in the list)
-      const std::uint32_t* __restrict list = cells_.list();
-      const std::size_t* __restrict start = cells_.starts();
-    const std::size_t* __restrict stop = cells_.stops();
-      using simd::Vec;
-      const Vec rc2 = Vec::all(rc_ * rc_), zero = Vec::zero();
-#pragma omp parallel for schedule(static)
-      for (std::size_t i = 0; i < n; ++i) {
-        if (!is_fluid(i)) continue;
-        Vec s = zero, sv = zero, xi[D];
-        for (int d = 0; d < D; ++d) xi[d] = Vec::all(x_[d][i]);
-        for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
-          const std::uint32_t* j = list + k;
-          Vec dx[D];
-          for (int d = 0; d < D; ++d) dx[d] = xi[d] - Vec::gather(x_[d], j);
-          if (periodic_) cells_.wrap_dx(dx);
-          Vec r2 = dx[0] * dx[0];
-          for (int d = 1; d < D; ++d) r2 = fma(dx[d], dx[d], r2);
-          Vec w, f;
-          kern.WF4(r2, w, f);
-          w = select((r2 < rc2) & simd::index_ne(j, static_cast<std::uint32_t>(i)), w, zero);
-          const Vec mj = Vec::gather(m_, j);
-          s = fma(mj, w, s);
-          sv = fma(mj / Vec::gather(rho_, j), w, sv);
-        }
-        rho_new_[i] = (m_[i] * w0 + s.sum()) / (m_[i] / rho_[i] * w0 + sv.sum());
-      }
-    }
+    if (p_.density == DensityMode::NormalisedSummation)
+      static_flags(
+          [&]<bool Periodic>() {
+            eq::NormalisedDensity<D, Kern> e(kern_, rc_, m_, rho_, rho_new_.data());
+            over_pairs<Periodic>(Kind::Fluid, Gathered<D>{positions()}, e);
+          },
+          periodic_);
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i)
       if (is_fluid(i)) rho_[i] = rho_new_[i];
   }
 
-  // The delta-SPH diffusion acts on the density the equation of state sees, rho / eps (the
-  // intrinsic density; rho is the superficial one with a fluid fraction eps < 1), and returns
-  // eps times its rate: its rest state is then the equilibrium rho / eps = hydrostatic, not a
-  // uniform rho that fills each bead's fluid-fraction dip (docs/physics-coupling-choices.md,
-  // "Fluid fraction"). Bit for bit the plain form where eps = 1. Ghost rows (distributed runs)
-  // carry no fraction and count as eps = 1.
-  double frac_or_one(std::size_t i) const { return frac_[i] > 0 ? frac_[i] : 1.0; }
-  double intrinsic_density(std::size_t i) const { return rho_[i] / frac_or_one(i); }
-
-  // Continuity (paper eq. 3), d rho_i/dt = rho_i sum_j V_j (u_i - u_j).dx F, with the optional
-  // delta-SPH diffusion; a branch-free vector loop over packed records (padding entries have
-  // dx = 0 and add exact zeros).
+  // Continuity with the optional delta-SPH diffusion (equations.hpp); the records of owned
+  // particles and ghosts.
   void compute_density_rate() {
-    const std::size_t n = ps_.size();  // records of owned particles and ghosts
-    const double ramp = wall_factor();
-    // Neighbour records: position, divergence velocity (fluid: the advection velocity, which is
-    // the transport velocity under TVF since that is what moves the particles; walls: their own
-    // velocity, not the no-slip mirror, Adami et al. 2012), volume, density, 1 for fluid.
-    auto& pk = cont_pack_;
-    pk.resize(n);
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      for (int d = 0; d < D; ++d) {
-        pk.set(i, d, x_[d][i]);
-        pk.set(i, D + d, is_fluid(i) ? (vt_[d] ? vt_[d][i] : v_[d][i]) : ramp * vw_[d][i]);
-      }
-      pk.set(i, 2 * D, m_[i] / rho_[i]);
-      pk.set(i, 2 * D + 1, intrinsic_density(i));
-      pk.set(i, 2 * D + 2, is_fluid(i) ? 1.0 : 0.0);
-    }
-    const bool diff = p_.delta > 0;
-    if (inline_f_) diff ? cont_dispatch<true, true>() : cont_dispatch<false, true>();
-    else diff ? cont_dispatch<true, false>() : cont_dispatch<false, false>();
-  }
-  template <bool Diffusion, bool InlineF>
-  void cont_dispatch() {
-    if (periodic_) density_rate_loop<true, Diffusion, InlineF>();
-    else density_rate_loop<false, Diffusion, InlineF>();
-  }
-  template <bool Periodic, bool Diffusion, bool InlineF>
-  void density_rate_loop() {
-    using simd::Vec;
-    const std::size_t n = n_own_;
-    const double h = p_.h;
-    const std::uint32_t* __restrict list = cells_.list();
-    const std::size_t* __restrict start = cells_.starts();
-    const std::size_t* __restrict stop = cells_.stops();
-    const simd::PairReal* __restrict pf = pf_.data();
-    const auto& pk = cont_pack_;
-    const double dcoef = 2.0 * p_.delta * h * p_.c0;
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!is_fluid(i)) continue;
-      [[maybe_unused]] const Kern kern = kern_;
-      const Vec zero = Vec::zero(), rhoi = Vec::all(intrinsic_density(i));
-      [[maybe_unused]] const Vec eta2 = Vec::all(0.01 * h * h);
-      // Fourtakas et al. (2019): diffuse only the departure from the hydrostatic density
-      // difference rho0 g.(x_j - x_i) / c0^2, so that a fluid at rest stays at rest.
-      [[maybe_unused]] Vec ghyd[D];
-      for (int d = 0; d < D; ++d) ghyd[d] = Vec::all(-p_.rho0 * p_.gravity[d] / (p_.c0 * p_.c0));
-      Vec xi[D], ui[D], sdiv = zero, sdiff = zero;
-      for (int d = 0; d < D; ++d) {
-        xi[d] = Vec::all(x_[d][i]);
-        ui[d] = Vec::all(vt_[d] ? vt_[d][i] : v_[d][i]);
-      }
-      for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
-        Vec q[2 * D + 3];
-        pk.load(list + k, q);
-        Vec dx[D];
-        for (int d = 0; d < D; ++d) dx[d] = xi[d] - q[d];
-        if constexpr (Periodic) cells_.wrap_dx(dx);
-        Vec r2 = dx[0] * dx[0], vdotx = (ui[0] - q[D]) * dx[0];
-        for (int d = 1; d < D; ++d) { r2 = fma(dx[d], dx[d], r2); vdotx = fma(ui[d] - q[D + d], dx[d], vdotx); }
-        const Vec F = pair_f<InlineF>(r2, pf + k, kern), Vj = q[2 * D];
-        sdiv = fma(Vj * vdotx, F, sdiv);
-        if constexpr (Diffusion) {
-          Vec drho_h = ghyd[0] * dx[0];
-          for (int d = 1; d < D; ++d) drho_h = fma(ghyd[d], dx[d], drho_h);
-          // Only fluid neighbours diffuse (q[2D + 2] is 1 for fluid, 0 for walls).
-          const Vec w = q[2 * D + 2] * Vj * (q[2 * D + 1] - rhoi - drho_h);
-          sdiff = sdiff - w * r2 * F * recip(r2 + eta2);
-        }
-      }
-      drho_[i] = rho_[i] * sdiv.sum() + frac_or_one(i) * dcoef * sdiff.sum();
-    }
+    const FieldView<D> f = view();
+    eq::pack_continuity<D>(cont_pack_, f, ps_.size(), wall_factor());
+    static_flags(
+        [&]<bool Periodic, bool Diffusion, bool InlineF>() {
+          eq::ContinuityRate<D, Kern, Diffusion, InlineF> e(kern_, f, pf_.data(), p_.h, p_.delta, p_.c0, p_.rho0,
+                                                           p_.gravity);
+          over_pairs<Periodic>(Kind::Fluid, Records<eq::ContinuityRecord<D>::N>{&cont_pack_}, e);
+        },
+        periodic_, p_.delta > 0, inline_f_);
   }
 
-  // EDAC (Ramachandran & Puri 2019, eq. 11): dp/dt = -rho c0^2 div(v) + nu_e lap(p), with the
-  // divergence of the advection velocity (walls with their own velocity) and the Morris form of
-  // the Laplacian, 2 sum_j V_j (p_i - p_j) F_ij r^2 / (r^2 + eta^2); nu_e = alpha h c0 / 8.
+  // The EDAC pressure rate (equations.hpp).
   void compute_pressure_rate() {
-    if (inline_f_) periodic_ ? pressure_rate_impl<true, true>() : pressure_rate_impl<false, true>();
-    else periodic_ ? pressure_rate_impl<true, false>() : pressure_rate_impl<false, false>();
-  }
-  template <bool Periodic, bool InlineF>
-  void pressure_rate_impl() {
-    const std::size_t n = n_own_;
-    const double h = p_.h, c2 = p_.c0 * p_.c0;
-    const double nue = p_.edac_alpha * h * p_.c0 / 8.0, ramp = wall_factor();
-    // Neighbour records: position, divergence velocity (fluid: advection velocity; walls: their
-    // own velocity, so the pair loop is branch-free), volume, pressure. The padding entries
-    // (j = i) and entries beyond the support add exact zeros (F = 0).
-    auto& pk = edac_pack_;
-    pk.resize(ps_.size());
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < ps_.size(); ++i) {
-      for (int d = 0; d < D; ++d) {
-        pk.set(i, d, x_[d][i]);
-        pk.set(i, D + d, is_fluid(i) ? (vt_[d] ? vt_[d][i] : v_[d][i]) : ramp * vw_[d][i]);
-      }
-      pk.set(i, 2 * D, m_[i] / rho_[i]);
-      pk.set(i, 2 * D + 1, p_field_[i]);
-    }
-    const std::uint32_t* __restrict list = cells_.list();
-    const std::size_t* __restrict start = cells_.starts();
-    const std::size_t* __restrict stop = cells_.stops();
-    const simd::PairReal* __restrict pf = pf_.data();
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!is_fluid(i)) continue;
-      using simd::Vec;
-      Vec div = Vec::zero(), lap = Vec::zero(), xi[D], ui[D];
-      for (int d = 0; d < D; ++d) {
-        xi[d] = Vec::all(x_[d][i]);
-        ui[d] = Vec::all(vt_[d] ? vt_[d][i] : v_[d][i]);
-      }
-      const Vec pi = Vec::all(p_field_[i]), eta2 = Vec::all(0.01 * h * h);
-      [[maybe_unused]] const Kern kern = kern_;
-      for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
-        Vec q[2 * D + 2];
-        pk.load(list + k, q);
-        Vec dx[D];
-        for (int d = 0; d < D; ++d) dx[d] = xi[d] - q[d];
-        if constexpr (Periodic) cells_.wrap_dx(dx);
-        Vec vdotx = (ui[0] - q[D]) * dx[0];
-        for (int d = 1; d < D; ++d) vdotx = fma(ui[d] - q[D + d], dx[d], vdotx);
-        Vec r2 = dx[0] * dx[0];
-        for (int d = 1; d < D; ++d) r2 = fma(dx[d], dx[d], r2);
-        const Vec Vj = q[2 * D], F = pair_f<InlineF>(r2, pf + k, kern);
-        div = fma(Vj * vdotx, F, div);
-        // Morris's factor r^2 / (r^2 + eta^2) = 1 - eta^2 / (r^2 + eta^2), eta^2 = 0.01 h^2.
-        const Vec morris = Vec::all(1.0) - eta2 * recip(r2 + eta2);
-        lap = fma(Vj * (pi - q[2 * D + 1]), F * morris, lap);
-      }
-      dp_[i] = rho_[i] * c2 * div.sum() + nue * 2.0 * lap.sum();
-    }
+    const FieldView<D> f = view();
+    eq::pack_edac<D>(edac_pack_, f, ps_.size(), wall_factor());
+    static_flags(
+        [&]<bool Periodic, bool InlineF>() {
+          eq::EdacRate<D, Kern, InlineF> e(kern_, f, pf_.data(), p_.h, p_.c0, p_.edac_alpha);
+          over_pairs<Periodic>(Kind::Fluid, Records<eq::EdacRecord<D>::N>{&edac_pack_}, e);
+        },
+        periodic_, inline_f_);
   }
 
   void apply_eos() {
@@ -995,203 +530,46 @@ class Solver final : public Simulation {
       if (is_fluid(i)) p_field_[i] = p_.eos.pressure(rho_[i] / frac_[i]);
   }
 
-  // Adami, Hu & Adams (2012) eq. 27: wall pressure from the fluid, including the hydrostatic
-  // part (g - a_wall) . sum rho_f r_wf W; walls move at constant velocity so a_wall = 0.
-  // Moving walls slide along themselves: their particles advance with the prescribed velocity
-  // and wrap around the wall's own extent (a conveyor), so the fluid sees a lattice that moves
-  // with the wall rather than a static one it must slide over. Only tangential motion exists.
-  void move_walls(double dt) {
-    if (!moving_walls_) return;
-    const double ramp = 0.5 * (wall_factor() + wall_factor_at(t_ + dt));
-    for (std::size_t i = 0; i < n_own_; ++i) {
-      if (!is_wall(i)) continue;
-      for (int d = 0; d < D; ++d) {
-        if (vw_[d][i] == 0.0) continue;
-        double& q = x_[d][i];
-        q += dt * ramp * vw_[d][i];
-        if (!p_.periodic[d]) {
-          const double L = wall_hi_[d] - wall_lo_[d];
-          if (q >= wall_hi_[d]) q -= L;
-          else if (q < wall_lo_[d]) q += L;
-        }
-      }
-    }
-  }
-  // Safety net, not a boundary model: a fluid particle that drifts across the plane of a box
-  // wall (its dummy particles failed to hold it, as happens rarely at the corner where the
-  // lid drags fluid into the side wall at h = 1.2 dx) is mirrored back inside, with its
-  // normal velocity reversed. Counted in the run statistics and reported at the end of a run.
-  void reflect_at_walls() {
-    long count = 0;
-    const std::size_t n = n_own_;
-    for (int d = 0; d < D; ++d) {
-      if (p_.periodic[d]) continue;
-      for (int side = 0; side < 2; ++side) {
-        if (!p_.wall[2 * d + side]) continue;
-        const double plane = side == 0 ? p_.lo[d] : p_.hi[d], sign = side == 0 ? 1.0 : -1.0;
-#pragma omp parallel for schedule(static) reduction(+ : count)
-        for (std::size_t i = 0; i < n; ++i) {
-          if (!is_fluid(i) || sign * (x_[d][i] - plane) >= 0.0) continue;
-          x_[d][i] = 2.0 * plane - x_[d][i];
-          v_[d][i] = sign * std::abs(v_[d][i]);
-          if (vt_[d]) vt_[d][i] = sign * std::abs(vt_[d][i]);
-          ++count;
-        }
-      }
-    }
-    stats_.wall_reflections += count;
-  }
+  double wall_factor() const { return integrate::wall_factor(p_, t_); }
 
-  double wall_factor_at(double t) const {
-    if (p_.wall_ramp <= 0 || t >= p_.wall_ramp) return 1.0;
-    return 0.5 * (1.0 - std::cos(std::numbers::pi * t / p_.wall_ramp));
-  }
-
-  double wall_factor() const {
-    if (p_.wall_ramp <= 0 || t_ >= p_.wall_ramp) return 1.0;
-    return 0.5 * (1.0 - std::cos(std::numbers::pi * t_ / p_.wall_ramp));
-  }
-
+  // Wall pressure, mirror velocity and density from the fluid (equations.hpp, WallState).
   void apply_walls() {
-    const std::size_t n = n_own_;
-    const double h = p_.h, ramp = wall_factor();
-    const Kern kern(h);
-    const std::uint32_t* __restrict list = cells_.list();
-    const std::size_t* __restrict start = cells_.starts();
-    const std::size_t* __restrict stop = cells_.stops();
-    using simd::Vec;
-    const Vec rc2 = Vec::all(rc_ * rc_), zero = Vec::zero();
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!is_wall(i)) continue;
-      // Wall rows hold fluid neighbours only (and padding j = i, masked out).
-      Vec vsw = zero, vsp = zero, vsrg = zero, vsv[D], xi[D];
-      for (int d = 0; d < D; ++d) { vsv[d] = zero; xi[d] = Vec::all(x_[d][i]); }
-      for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
-        const std::uint32_t* j = list + k;
-        Vec dx[D];
-        for (int d = 0; d < D; ++d) dx[d] = xi[d] - Vec::gather(x_[d], j);
-        if (periodic_) cells_.wrap_dx(dx);
-        Vec r2 = dx[0] * dx[0], gdx = Vec::all(p_.gravity[0]) * dx[0];
-        for (int d = 1; d < D; ++d) { r2 = fma(dx[d], dx[d], r2); gdx = fma(Vec::all(p_.gravity[d]), dx[d], gdx); }
-        Vec w, f;
-        kern.WF4(r2, w, f);
-        w = select((r2 < rc2) & simd::index_ne(j, static_cast<std::uint32_t>(i)), w, zero);
-        vsw += w;
-        vsp = fma(Vec::gather(p_field_, j), w, vsp);
-        vsrg = fma(Vec::gather(rho_, j) * gdx, w, vsrg);
-        for (int d = 0; d < D; ++d) vsv[d] = fma(Vec::gather(v_[d], j), w, vsv[d]);
-      }
-      const double sw = vsw.sum(), sp = vsp.sum(), srg = vsrg.sum();
-      double sv[D];
-      for (int d = 0; d < D; ++d) sv[d] = vsv[d].sum();
-      if (sw > 0) {
-        p_field_[i] = (sp + srg) / sw;
-        // Free surfaces (walls.no_tension): a wall pushes but cannot pull. Under a draining film
-        // in tension the extrapolated pressure turns negative and the wall would suck its fluid
-        // neighbours into itself (the dam break at a/dx = 40 lost particles into the left wall).
-        if (p_.wall_no_tension) p_field_[i] = std::max(p_field_[i], p_.eos.pressure(p_.rho0));
-        for (int d = 0; d < D; ++d) v_[d][i] = 2.0 * ramp * vw_[d][i] - sv[d] / sw;
-      } else {
-        p_field_[i] = p_.eos.pressure(p_.rho0);
-        for (int d = 0; d < D; ++d) v_[d][i] = ramp * vw_[d][i];
-      }
-      rho_[i] = p_.eos.density(p_field_[i]);
-    }
+    static_flags(
+        [&]<bool Periodic>() {
+          eq::WallState<D, Kern, decltype(p_.eos)> e(kern_, view(), p_.eos, rc_, wall_factor(), p_.rho0,
+                                                     p_.wall_no_tension, p_.gravity);
+          over_pairs<Periodic>(Kind::Wall, Gathered<D>{positions()}, e);
+        },
+        periodic_);
   }
 
+  // Momentum (TVF or the stress form, equations.hpp), and from it the next step's |a| and |v|
+  // maxima. Terms a scene does not need are compiled out: viscosity when nu = 0, artificial
+  // viscosity when alpha = 0.
   void compute_forces() {
-    if (p_.momentum == MomentumMode::TransportVelocity) forces_tvf();
-    else forces_stress();
-  }
-
-  void forces_tvf() {
-    const std::size_t n = ps_.size();  // records of owned particles and ghosts
-    // Neighbour records: position, velocity, B = rho (v_transport - v) (zero on walls; A = v B^T
-    // is the TVF stress of Adami 2013), density, volume V = m / rho, pressure.
-    auto& pk = tvf_pack_;
-    pk.resize(n);
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      for (int d = 0; d < D; ++d) {
-        pk.set(i, d, x_[d][i]);
-        pk.set(i, D + d, v_[d][i]);
-        pk.set(i, 2 * D + d, is_fluid(i) ? 0.5 * rho_[i] * (vt_[d][i] - v_[d][i]) : 0.0);
-      }
-      pk.set(i, 3 * D, rho_[i]);
-      pk.set(i, 3 * D + 1, m_[i] / rho_[i]);
-      pk.set(i, 3 * D + 2, p_field_[i]);
-    }
-    // An inviscid scene (nu = 0) compiles the viscous term out of the pair loop.
-    const bool visc = p_.nu > 0;
-    if (inline_f_) {
-      if (periodic_) visc ? forces_tvf_loop<true, true, true>() : forces_tvf_loop<true, false, true>();
-      else visc ? forces_tvf_loop<false, true, true>() : forces_tvf_loop<false, false, true>();
+    const FieldView<D> f = view();
+    double amax = 0, vmax = 0;
+    if (p_.momentum == MomentumMode::TransportVelocity) {
+      eq::pack_tvf<D>(tvf_pack_, f, ps_.size());
+      static_flags(
+          [&]<bool Periodic, bool Viscous, bool InlineF>() {
+            eq::TvfForces<D, Kern, Viscous, InlineF> e(kern_, f, pf_.data(), p_.nu, p_.p_tvf, p_.gravity);
+            over_pairs<Periodic>(Kind::Fluid, Records<eq::TvfRecord<D>::N>{&tvf_pack_}, e);
+            amax = e.amax;
+            vmax = e.vmax;
+          },
+          periodic_, p_.nu > 0, inline_f_);
     } else {
-      if (periodic_) visc ? forces_tvf_loop<true, true, false>() : forces_tvf_loop<true, false, false>();
-      else visc ? forces_tvf_loop<false, true, false>() : forces_tvf_loop<false, false, false>();
-    }
-  }
-  // Branch-free pair loop: the padding entries (j = i) and entries beyond the support add exact
-  // zeros (F = 0).
-  template <bool Periodic, bool Viscous, bool InlineF>
-  void forces_tvf_loop() {
-    const std::size_t n = n_own_;
-    const double nu = p_.nu, pb = p_.p_tvf;
-    const std::uint32_t* __restrict list = cells_.list();
-    const std::size_t* __restrict start = cells_.starts();
-    const std::size_t* __restrict stop = cells_.stops();
-    const simd::PairReal* __restrict pf = pf_.data();
-    const auto& pk = tvf_pack_;
-    double vmax = 0, amax = 0;
-#pragma omp parallel for schedule(static) reduction(max : vmax, amax)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!is_fluid(i)) continue;
-      using simd::Vec;
-      const double mi = m_[i], rho_i = rho_[i], Vi = mi / rho_i;
-      const Vec rhoi = Vec::all(rho_i), pi = Vec::all(p_field_[i]), Vi2 = Vec::all(Vi * Vi);
-      const Vec two_nu_rhoi = Vec::all(2.0 * nu * rho_i);
-      [[maybe_unused]] const Kern kern = kern_;
-      Vec xi[D], vi[D], Bi[D], acc[D], tacc[D];
-      for (int d = 0; d < D; ++d) {
-        xi[d] = Vec::all(x_[d][i]); vi[d] = Vec::all(v_[d][i]); Bi[d] = Vec::all(0.5 * rho_i * (vt_[d][i] - v_[d][i]));
-        acc[d] = Vec::zero(); tacc[d] = Vec::zero();
-      }
-      for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
-        Vec q[3 * D + 3];
-        pk.load(list + k, q);
-        Vec dx[D];
-        for (int d = 0; d < D; ++d) dx[d] = xi[d] - q[d];
-        if constexpr (Periodic) cells_.wrap_dx(dx);
-        const Vec rhoj = q[3 * D], Vj = q[3 * D + 1];
-        [[maybe_unused]] Vec r2;
-        if constexpr (InlineF) { r2 = dx[0] * dx[0]; for (int d = 1; d < D; ++d) r2 = fma(dx[d], dx[d], r2); }
-        const Vec vvF = fma(Vj, Vj, Vi2) * pair_f<InlineF>(r2, pf + k, kern);
-        const Vec inv = recip(rhoi + rhoj);
-        const Vec pij = fma(rhoj, pi, rhoi * q[3 * D + 2]) * inv;  // Adami (2013) eq. 14
-        [[maybe_unused]] const Vec eta = Viscous ? two_nu_rhoi * rhoj * inv : Vec::zero();
-        Vec bi = Bi[0] * dx[0], bj = q[2 * D] * dx[0];
-        for (int d = 1; d < D; ++d) { bi = fma(Bi[d], dx[d], bi); bj = fma(q[2 * D + d], dx[d], bj); }
-        for (int a = 0; a < D; ++a) {
-          const Vec vja = q[D + a];
-          Vec c;
-          if constexpr (Viscous) c = eta * (vi[a] - vja) - pij * dx[a] + fma(vi[a], bi, vja * bj);
-          else c = fma(vi[a], bi, vja * bj) - pij * dx[a];
-          acc[a] = fma(vvF, c, acc[a]);
-          tacc[a] = fma(vvF, dx[a], tacc[a]);
-        }
-      }
-      double ai[3] = {}, atv[3] = {};
-      for (int d = 0; d < D; ++d) { ai[d] = acc[d].sum(); atv[d] = tacc[d].sum(); }
-      double a2 = 0, v2 = 0;
-      for (int d = 0; d < D; ++d) {
-        a_[d][i] = ai[d] / mi + p_.gravity[d] + fext_[d][i] / mi;
-        at_[d][i] = -pb * atv[d] / mi;
-        a2 += a_[d][i] * a_[d][i];
-        v2 += v_[d][i] * v_[d][i];
-      }
-      amax = std::max(amax, a2);
-      vmax = std::max(vmax, v2);
+      eq::pack_stress<D>(stress_pack_, f, ps_.size());
+      static_flags(
+          [&]<bool Periodic, bool Viscous, bool AV, bool InlineF>() {
+            eq::StressForces<D, Kern, Viscous, AV, InlineF> e(kern_, f, pf_.data(), p_.h, p_.nu, p_.alpha_av, p_.c0,
+                                                              p_.gravity);
+            over_pairs<Periodic>(Kind::Fluid, Records<eq::StressRecord<D>::N>{&stress_pack_}, e);
+            amax = e.amax;
+            vmax = e.vmax;
+          },
+          periodic_, p_.nu > 0, p_.alpha_av > 0, inline_f_);
     }
     amax_ = std::sqrt(amax);
     vmax_ = std::sqrt(vmax);
@@ -1203,168 +581,14 @@ class Solver final : public Simulation {
     }
   }
 
-  void forces_stress() {
-    // Neighbour records: position, velocity, mass, p / rho^2, density.
-    const std::size_t n = ps_.size();  // owned particles and ghosts
-    auto& pk = stress_pack_;
-    pk.resize(n);
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      for (int d = 0; d < D; ++d) {
-        pk.set(i, d, x_[d][i]);
-        pk.set(i, D + d, v_[d][i]);
-      }
-      pk.set(i, 2 * D, m_[i]);
-      pk.set(i, 2 * D + 1, p_field_[i] / (rho_[i] * rho_[i]));
-      pk.set(i, 2 * D + 2, rho_[i]);
-    }
-    // Terms a scene does not need are compiled out: viscosity when nu = 0, artificial viscosity
-    // when alpha = 0.
-    const bool visc = p_.nu > 0, av = p_.alpha_av > 0;
-    if (inline_f_) {
-      if (visc) av ? stress_dispatch<true, true, true>() : stress_dispatch<true, false, true>();
-      else av ? stress_dispatch<false, true, true>() : stress_dispatch<false, false, true>();
-    } else {
-      if (visc) av ? stress_dispatch<true, true, false>() : stress_dispatch<true, false, false>();
-      else av ? stress_dispatch<false, true, false>() : stress_dispatch<false, false, false>();
-    }
-  }
-  template <bool Viscous, bool AV, bool InlineF>
-  void stress_dispatch() {
-    if (periodic_) forces_stress_loop<true, Viscous, AV, InlineF>();
-    else forces_stress_loop<false, Viscous, AV, InlineF>();
-  }
-  // The paper's eqs. 4-5: symmetric pressure gradient sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) F dx,
-  // the Morris et al. (1997) eq. 8 viscosity (mu_i + mu_j)/(rho_i rho_j) r^2 F/(r^2 + eta^2) v_ij,
-  // and Monaghan's (1992) artificial viscosity for approaching pairs, as a branch-free vector
-  // loop: padding entries (j = i) have dx = 0 and v_ij = 0 and add exact zeros, entries beyond the
-  // support have F = 0.
-  template <bool Periodic, bool Viscous, bool AV, bool InlineF>
-  void forces_stress_loop() {
-    using simd::Vec;
-    const std::size_t n = n_own_;
-    const double h = p_.h;
-    const std::uint32_t* __restrict list = cells_.list();
-    const std::size_t* __restrict start = cells_.starts();
-    const std::size_t* __restrict stop = cells_.stops();
-    const simd::PairReal* __restrict pf = pf_.data();
-    const auto& pk = stress_pack_;
-    double vmax = 0, amax = 0;
-#pragma omp parallel for schedule(static) reduction(max : vmax, amax)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!is_fluid(i)) continue;
-      [[maybe_unused]] const Kern kern = kern_;
-      const double rho_i = rho_[i];
-      const Vec rhoi = Vec::all(rho_i), Pi = Vec::all(p_field_[i] / (rho_i * rho_i));
-      const Vec eta2 = Vec::all(0.01 * h * h), zero = Vec::zero();
-      [[maybe_unused]] const Vec nu = Vec::all(p_.nu), av_coef = Vec::all(-p_.alpha_av * p_.c0 * h);
-      Vec xi[D], vi[D], acc[D];
-      for (int d = 0; d < D; ++d) { xi[d] = Vec::all(x_[d][i]); vi[d] = Vec::all(v_[d][i]); acc[d] = zero; }
-      for (std::size_t k = start[i]; k < stop[i]; k += simd::kLanes) {
-        Vec q[2 * D + 3];
-        pk.load(list + k, q);
-        Vec dx[D], vij[D];
-        for (int d = 0; d < D; ++d) { dx[d] = xi[d] - q[d]; vij[d] = vi[d] - q[D + d]; }
-        if constexpr (Periodic) cells_.wrap_dx(dx);
-        Vec r2 = dx[0] * dx[0], vdotx = vij[0] * dx[0];
-        for (int d = 1; d < D; ++d) { r2 = fma(dx[d], dx[d], r2); vdotx = fma(vij[d], dx[d], vdotx); }
-        const Vec F = pair_f<InlineF>(r2, pf + k, kern), mj = q[2 * D], rhoj = q[2 * D + 2];
-        Vec press = Pi + q[2 * D + 1];
-        [[maybe_unused]] Vec inv_r2e;
-        if constexpr (AV || Viscous) inv_r2e = recip(r2 + eta2);
-        if constexpr (AV)
-          press = press + select(vdotx < zero, av_coef * vdotx * inv_r2e * recip(Vec::all(0.5) * (rhoi + rhoj)), zero);
-        const Vec pF = mj * press * F;
-        if constexpr (Viscous) {
-          const Vec visc = mj * nu * (rhoi + rhoj) * recip(rhoi * rhoj) * r2 * F * inv_r2e;
-          for (int a = 0; a < D; ++a) acc[a] = fma(visc, vij[a], acc[a] - pF * dx[a]);
-        } else {
-          for (int a = 0; a < D; ++a) acc[a] = acc[a] - pF * dx[a];
-        }
-      }
-      double a2 = 0, v2 = 0;
-      for (int d = 0; d < D; ++d) {
-        a_[d][i] = acc[d].sum() + p_.gravity[d] + fext_[d][i] / m_[i];
-        a2 += a_[d][i] * a_[d][i];
-        v2 += v_[d][i] * v_[d][i];
-      }
-      amax = std::max(amax, a2);
-      vmax = std::max(vmax, v2);
-    }
-    amax_ = std::sqrt(amax);
-    vmax_ = std::sqrt(vmax);
-    if (dist_) {  // the next dt is global
-      double m[2] = {amax_, vmax_};
-      dist_->max_in_place(m, 2);
-      amax_ = m[0];
-      vmax_ = m[1];
-    }
-  }
-
-  // Blow-up detection: non-finite values, density far from rest, particles leaving the domain.
-  // Distributed, every rank stops with the message of the lowest rank that found one.
+  // Blow-up detection (integrator.hpp). Distributed, every rank stops with the message of the
+  // lowest rank that found one.
   void check_state() const {
-    std::string msg = blow_up_message();
+    std::string msg = integrate::blow_up_message(
+        view(), n_own_, p_, step_, t_, ps_.ptr("id"),
+        dist_ ? " (rank " + std::to_string(dist_->rank()) + " of " + std::to_string(dist_->size()) + ")" : std::string());
     if (dist_) msg = dist_->first_error(msg);
     if (!msg.empty()) throw BlowUp(msg);
-  }
-  std::string blow_up_message() const {
-    const std::size_t n = n_own_;
-    // A parallel scan for the first bad particle (the same one for any thread count), then the
-    // message from it alone.
-    std::size_t first_bad = n;
-#pragma omp parallel for schedule(static) reduction(min : first_bad)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!is_fluid(i) || i >= first_bad) continue;
-      bool ok = rho_[i] > 0.5 * p_.rho0 * frac_[i] && rho_[i] < 2.0 * p_.rho0;
-      for (int d = 0; d < D; ++d) {
-        ok = ok && std::isfinite(x_[d][i]) && std::isfinite(v_[d][i]);
-        if (!p_.periodic[d]) {
-          const double L = p_.hi[d] - p_.lo[d];
-          const double lo = p_.wall[2 * d] ? p_.lo[d] - p_.wall_layers * p_.dx : p_.lo[d] - L;
-          const double hi = p_.wall[2 * d + 1] ? p_.hi[d] + p_.wall_layers * p_.dx : p_.hi[d] + L;
-          ok = ok && x_[d][i] >= lo && x_[d][i] <= hi;
-        }
-      }
-      if (!ok) first_bad = std::min(first_bad, i);
-    }
-    if (first_bad == n) return {};
-    for (std::size_t i = first_bad; i < n; ++i) {
-      if (!is_fluid(i)) continue;
-      const char* what = nullptr;
-      double val = 0;
-      for (int d = 0; d < D && !what; ++d) {
-        if (!std::isfinite(x_[d][i])) { what = "position"; val = x_[d][i]; }
-        else if (!std::isfinite(v_[d][i])) { what = "velocity"; val = v_[d][i]; }
-        else if (!p_.periodic[d]) {
-          const double L = p_.hi[d] - p_.lo[d];
-          const double lo = p_.wall[2 * d] ? p_.lo[d] - p_.wall_layers * p_.dx : p_.lo[d] - L;
-          const double hi = p_.wall[2 * d + 1] ? p_.hi[d] + p_.wall_layers * p_.dx : p_.hi[d] + L;
-          static const char* const axis_msg[3] = {"position x (left the domain)", "position y (left the domain)",
-                                                  "position z (left the domain)"};
-          if (x_[d][i] < lo || x_[d][i] > hi) { what = axis_msg[d]; val = x_[d][i]; }
-        }
-      }
-      if (!what && !(rho_[i] > 0.5 * p_.rho0 * frac_[i] && rho_[i] < 2.0 * p_.rho0)) {
-        what = "density (outside 0.5..2 rho0)";
-        val = rho_[i];
-      }
-      if (what) {
-        std::ostringstream o;
-        o << "blow-up at step " << step_ << " (t = " << t_ << " s): particle " << static_cast<long>(ps_.ptr("id")[i])
-          << " has " << what << " = " << val << " at x = (";
-        for (int d = 0; d < D; ++d) o << (d ? ", " : "") << x_[d][i];
-        o << ") m";
-        // A film in tension against a wall is the usual cause of a low density in free-surface runs.
-        const bool any_wall = std::find(p_.wall.begin(), p_.wall.end(), true) != p_.wall.end();
-        if (rho_[i] <= 0.5 * p_.rho0 * frac_[i] && any_wall && !p_.wall_no_tension)
-          o << "; with a free surface, set walls.no_tension = true (walls must not pull the fluid)";
-        o << "; reduce time.cfl or check the set-up";
-        if (dist_) o << " (rank " << dist_->rank() << " of " << dist_->size() << ")";
-        return o.str();
-      }
-    }
-    return {};
   }
 
   // --- Distributed runs (dist_ set) ---
@@ -1418,102 +642,6 @@ class Solver final : public Simulation {
     build_pair_list(x);
     for (int d = 0; d < D; ++d) x_built_[d].assign(x_[d], x_[d] + ps_.size());
     ++stats_.list_builds;
-  }
-
-  // Sampling split over ranks: each rank sums over the fluid and wall particles it owns (the
-  // sets of all ranks together are the serial neighbourhood), the partial sums are added over
-  // ranks, then the gradient's partial sums likewise. Every rank gets every sample.
-  void sample_distributed(const double* pts, std::size_t n, FluidSample* out) const {
-    const Kern kern(p_.h);
-    std::array<const double*, D> x;
-    for (int d = 0; d < D; ++d) x[d] = x_[d];
-    constexpr int S1 = D + 5;  // sw, sv[D], srho, sp, neighbours, (unused)
-    std::vector<double> a(S1 * n, 0.0);
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) {
-      double* q = a.data() + S1 * k;
-      cells_.for_each_near(pts + 3 * k, x, [&](std::size_t j, const double*, double r) {
-        if (j >= n_own_) return;
-        const double W = kern.W(r);
-        if (W <= 0) return;
-        const double w = W * m_[j] / rho_[j];
-        q[0] += w;
-        for (int d = 0; d < D; ++d) q[1 + d] += w * v_[d][j];
-        q[D + 1] += W * m_[j];
-        q[D + 2] += w * p_field_[j];
-        if (is_fluid(j)) q[D + 3] += 1.0;
-      });
-    }
-    dist_->sum_in_place(a.data(), a.size());
-    constexpr int S2 = D + D * D;  // g[D], M[D][D]
-    std::vector<double> b(S2 * n, 0.0);
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) {
-      const double* q = a.data() + S1 * k;
-      if (!(q[0] > 0 && q[D + 3] > 0)) continue;
-      const double pk = q[D + 2] / q[0];
-      double* g = b.data() + S2 * k;
-      cells_.for_each_near(pts + 3 * k, x, [&](std::size_t j, const double* dxp, double r) {
-        if (j >= n_own_) return;
-        const double VF = kern.F(r) * m_[j] / rho_[j];
-        for (int d = 0; d < D; ++d) {
-          g[d] += VF * (p_field_[j] - pk) * dxp[d];
-          for (int e = 0; e < D; ++e) g[D + D * d + e] += VF * dxp[d] * dxp[e];
-        }
-      });
-    }
-    dist_->sum_in_place(b.data(), b.size());
-    for (std::size_t k = 0; k < n; ++k) {
-      const double* q = a.data() + S1 * k;
-      FluidSample s;
-      s.neighbours = static_cast<int>(q[D + 3]);
-      if (q[0] > 0 && s.neighbours > 0) {
-        const double sw = q[0];
-        s.kernel_sum = sw;
-        for (int d = 0; d < D; ++d) s.velocity[d] = q[1 + d] / sw;
-        s.density = q[D + 1] / sw;
-        s.pressure = q[D + 2] / sw;
-        const double* gq = b.data() + S2 * k;
-        double g[D], M[D][D];
-        for (int d = 0; d < D; ++d) {
-          g[d] = gq[d];
-          for (int e = 0; e < D; ++e) M[d][e] = gq[D + D * d + e];
-        }
-        if (!corrected_gradient(M, g, s.grad_p.data()))
-          for (int d = 0; d < D; ++d) s.grad_p[d] = g[d] / sw;
-      }
-      out[k] = s;
-    }
-  }
-
-  // Forces split over ranks: the weight sums over each point's fluid neighbours are added over
-  // ranks, then every rank applies F_k w_j / sum to the particles it owns. Every rank passes the
-  // same points and forces; returns the points that found no fluid on any rank.
-  std::size_t scatter_distributed(const double* pts, const double* forces, std::size_t n) {
-    const Kern kern(p_.h);
-    std::array<const double*, D> x;
-    for (int d = 0; d < D; ++d) x[d] = x_[d];
-    std::vector<double> sw(n, 0.0);
-    for (std::size_t k = 0; k < n; ++k)
-      cells_.for_each_near(pts + 3 * k, x, [&](std::size_t j, const double*, double r) {
-        if (j < n_own_ && is_fluid(j)) sw[k] += std::max(kern.W(r), 0.0) * m_[j] / rho_[j];
-      });
-    dist_->sum_in_place(sw.data(), n);
-    std::size_t lost = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      if (!(sw[k] > 0)) { ++lost; continue; }
-      cells_.for_each_near(pts + 3 * k, x, [&](std::size_t j, const double*, double r) {
-        if (j >= n_own_ || !is_fluid(j)) return;
-        const double wj = kern.W(r) * m_[j] / rho_[j];
-        if (!(wj > 0)) return;
-        for (int d = 0; d < D; ++d) {
-          const double df = forces[3 * k + d] * (wj / sw[k]);
-          fext_[d][j] += df;
-          a_[d][j] += df / m_[j];
-        }
-      });
-    }
-    return lost;
   }
 
   static constexpr std::size_t kRowPad = simd::kLanes;  // doubles per vector
