@@ -34,3 +34,8 @@ sphdem_add_pvpython_test(bead_xdmf_empty_opens_in_paraview integration 120
   --run-coupled $<TARGET_FILE:sphdem-coupler> ${PROJECT_SOURCE_DIR}/cases/settling_sphere/settling_sphere.toml
   ${PROJECT_SOURCE_DIR}/tests/integration/dem_scripts/changing_bead.py)
 set_tests_properties(bead_xdmf_empty_opens_in_paraview PROPERTIES ENVIRONMENT "SPHDEM_CHANGE=erase;SPHDEM_DYNAMIC=1")
+# cases/pouring, the first 0.035 s (three layers, 300 beads): the bead count of the time series
+# follows the pouring and every interval's impulse mismatch is below 1e-12 (cases/pouring/check.py).
+add_test(NAME pouring_case_short
+  COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/pouring_short' && '$<TARGET_FILE:sphdem-coupler>' run '${PROJECT_SOURCE_DIR}/cases/pouring/pouring.toml' --end 0.035 --threads 1 --quiet --out '${CMAKE_CURRENT_BINARY_DIR}/pouring_short' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/cases/pouring/check.py' '${CMAKE_CURRENT_BINARY_DIR}/pouring_short'")
+set_tests_properties(pouring_case_short PROPERTIES LABELS integration TIMEOUT 120)
