@@ -49,16 +49,7 @@ std::vector<std::string> split_lines(const std::string& s) {
   return r;
 }
 
-// Closes an HDF5 handle at scope exit.
-struct H5Handle {
-  hid_t id = -1;
-  herr_t (*close)(hid_t) = nullptr;
-  H5Handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
-  ~H5Handle() { if (id >= 0 && close) close(id); }
-  H5Handle(const H5Handle&) = delete;
-  H5Handle& operator=(const H5Handle&) = delete;
-  operator hid_t() const { return id; }
-};
+using H5Handle = h5::Handle;
 
 // --- writing ---------------------------------------------------------------------------------
 
@@ -107,41 +98,14 @@ class Writer {
 
 bool has_attr(hid_t obj, const char* name) { return H5Aexists(obj, name) > 0; }
 
-template <class T>
-T read_attr(hid_t obj, const char* name, hid_t mem_type, const std::string& where) {
-  if (!has_attr(obj, name)) throw CheckpointError(where + ": attribute '" + name + "' is missing");
-  H5Handle a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
-  T v{};
-  if (a < 0 || H5Aread(a, mem_type, &v) < 0) throw CheckpointError(where + ": cannot read attribute '" + name + "'");
-  return v;
-}
 double attr_d(hid_t obj, const char* name, const std::string& where) {
-  return read_attr<double>(obj, name, H5T_NATIVE_DOUBLE, where);
+  return h5::read_scalar<CheckpointError, double>(obj, name, H5T_NATIVE_DOUBLE, where);
 }
 long attr_l(hid_t obj, const char* name, const std::string& where) {
-  return read_attr<long>(obj, name, H5T_NATIVE_LONG, where);
+  return h5::read_scalar<CheckpointError, long>(obj, name, H5T_NATIVE_LONG, where);
 }
 std::string attr_s(hid_t obj, const char* name, const std::string& where) {
-  if (!has_attr(obj, name)) throw CheckpointError(where + ": attribute '" + name + "' is missing");
-  H5Handle a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
-  H5Handle ft(H5Aget_type(a), H5Tclose);
-  if (a < 0 || ft < 0 || H5Tget_class(ft) != H5T_STRING)
-    throw CheckpointError(where + ": attribute '" + name + "' is not a string");
-  if (H5Tis_variable_str(ft) > 0) {
-    H5Handle mt(H5Tcopy(H5T_C_S1), H5Tclose);
-    H5Tset_size(mt, H5T_VARIABLE);
-    char* p = nullptr;
-    if (H5Aread(a, mt, &p) < 0 || !p) throw CheckpointError(where + ": cannot read attribute '" + name + "'");
-    std::string r(p);
-    H5free_memory(p);
-    return r;
-  }
-  const std::size_t n = H5Tget_size(ft);
-  std::string buf(n, '\0');
-  H5Handle mt(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(mt, n);
-  if (H5Aread(a, mt, buf.data()) < 0) throw CheckpointError(where + ": cannot read attribute '" + name + "'");
-  return std::string(buf.c_str());
+  return h5::read_string<CheckpointError>(obj, name, where);
 }
 
 // A dataset of exactly `n` rows and `nc` columns (nc = 1: 1-D), as doubles in component-major order.

@@ -38,11 +38,7 @@ constexpr int kCouplerVersion = 1;
 constexpr const char* kSuffixes[] = {".h5", ".dem.yade.gz", ".dem.json", ".manifest"};
 
 // --- HDF5 helpers for /coupler ---------------------------------------------------------------
-struct H5Obj {
-  hid_t id;
-  herr_t (*close)(hid_t);
-  ~H5Obj() { if (id >= 0) close(id); }
-};
+using H5Obj = sph::h5::Handle;
 
 bool write_ds(hid_t g, const char* name, hid_t type, const void* data, std::size_t n, int nc, const char* unit,
               const char* desc) {
@@ -61,19 +57,7 @@ class Reader {
   Reader(hid_t g, std::string where) : g_(g), where_(std::move(where)) {}
   double d(const char* name) const { return scalar<double>(name, H5T_NATIVE_DOUBLE); }
   long l(const char* name) const { return scalar<long>(name, H5T_NATIVE_LONG); }
-  std::string s(const char* name) const {
-    if (H5Aexists(g_, name) <= 0) throw CheckpointError(where_ + ": attribute '" + name + "' is missing");
-    H5Obj a{H5Aopen(g_, name, H5P_DEFAULT), H5Aclose};
-    H5Obj t{H5Aget_type(a.id), H5Tclose};
-    if (a.id < 0 || t.id < 0 || H5Tget_class(t.id) != H5T_STRING || H5Tis_variable_str(t.id) > 0)
-      throw CheckpointError(where_ + ": attribute '" + name + "' is not a string");
-    const std::size_t n = H5Tget_size(t.id);
-    std::string buf(n, '\0');
-    H5Obj mt{H5Tcopy(H5T_C_S1), H5Tclose};
-    H5Tset_size(mt.id, n);
-    if (H5Aread(a.id, mt.id, buf.data()) < 0) throw CheckpointError(where_ + ": cannot read attribute '" + name + "'");
-    return std::string(buf.c_str());
-  }
+  std::string s(const char* name) const { return sph::h5::read_string<CheckpointError>(g_, name, where_); }
   // n x nc values (row-major, as written), exactly that shape.
   template <class T>
   std::vector<T> ds(const char* name, hid_t type, std::size_t n, int nc) const {
@@ -95,11 +79,7 @@ class Reader {
  private:
   template <class T>
   T scalar(const char* name, hid_t type) const {
-    if (H5Aexists(g_, name) <= 0) throw CheckpointError(where_ + ": attribute '" + name + "' is missing");
-    H5Obj a{H5Aopen(g_, name, H5P_DEFAULT), H5Aclose};
-    T v{};
-    if (a.id < 0 || H5Aread(a.id, type, &v) < 0) throw CheckpointError(where_ + ": cannot read attribute '" + name + "'");
-    return v;
+    return sph::h5::read_scalar<CheckpointError, T>(g_, name, type, where_);
   }
   hid_t g_;
   std::string where_;
