@@ -95,7 +95,7 @@ CoupledSolver::CoupledSolver(sph::Simulation& sim, DemPeer* peer, CouplingParams
     for (std::size_t b = 0; b < n; ++b) {
       const double r = peer_->beads()[b].radius;
       vol_[b] = 4.0 / 3.0 * std::numbers::pi * r * r * r;
-      vol2_[b] = dim_ == 2 ? vol_[b] / slab_ : vol_[b];  // volume used in eps sums
+      vol2_[b] = eps_volume(vol_[b]);
     }
     x_.assign(3 * n, 0.0);
     v_.assign(3 * n, 0.0);
@@ -570,7 +570,7 @@ void CoupledSolver::apply_set_change(const BeadSetChange& c) {
     mass_.push_back(b.mass);
     const double vol = 4.0 / 3.0 * std::numbers::pi * b.radius * b.radius * b.radius;
     vol_.push_back(vol);
-    vol2_.push_back(dim_ == 2 ? vol / slab_ : vol);
+    vol2_.push_back(eps_volume(vol));
     eps_b_.push_back(1.0);
     slip_.push_back(0.0);
   }

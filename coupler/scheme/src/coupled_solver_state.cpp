@@ -127,7 +127,7 @@ void CoupledSolver::restore(const CouplerState& s) {
   tot_bridge_ = s.tot_bridge;
   if (peer_) {
     // Bead volumes in the eps sums follow the slab; the grid is the one advance() built from x_.
-    for (std::size_t b = 0; b < n; ++b) vol2_[b] = dim_ == 2 ? vol_[b] / slab_ : vol_[b];
+    for (std::size_t b = 0; b < n; ++b) vol2_[b] = eps_volume(vol_[b]);
     build_bead_grid();
     // The engine's constant-mass mode (its summation density over the masses) with the fraction
     // and masses the fluid checkpoint holds.

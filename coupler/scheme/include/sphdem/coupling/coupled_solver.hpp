@@ -239,6 +239,8 @@ class CoupledSolver {
   double worst_mismatch_ = 0;
   double tot_exchange_ = 0, tot_interval_ = 0, tot_sph_ = 0, tot_scheme_ = 0, tot_bridge_ = 0;
   std::vector<double> x_, v_, f_, u_b_, eps_b_, vol_, vol2_;
+  // A bead volume as the fluid-fraction sums use it: per unit depth of the slab in 2D.
+  double eps_volume(double vol) const { return dim_ == 2 ? vol / slab_ : vol; }
   std::vector<double> x_force_;  // positions where the last force was computed
   std::unique_ptr<FilteredOseenModes> self_;  // undisturbed-velocity model, null: none
   std::vector<double> u_self_, slip_;         // n*3 own disturbance, n slip speed of the last force
